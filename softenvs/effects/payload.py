@@ -1,0 +1,18 @@
+"""payload: a mass carried at the distal tip (kg); seed 000 tests 5-20 g.
+
+Added to the distal connector body in the MJCF; it increases sag along gravity in proportion to
+the lever arm, more at the distal than at the proximal tip.
+"""
+
+from __future__ import annotations
+
+from .base import Effect, Param, register
+
+
+@register
+class Payload(Effect):
+    name = "payload"
+    params = (Param("mass_kg", "kg", 0.010, 0.0, 0.2, "tip mass", fit_start=0.002),)
+
+    def edit_model(self, opts, robot):
+        opts.payload_mass += float(self["mass_kg"])

@@ -1,0 +1,29 @@
+"""quantization: pressure-regulator resolution and dead band.
+
+The regulator sets p_out = step * round(p / step), and nothing below deadband_bar (the preload
+under which the valve stays shut). Seed 004: 8-bit regulators over 2 bar (step 0.0078 bar) with a
+0.05 bar preload. The default here is a coarse 0.1 bar step as in the low-cost regulators seed 000
+alludes to, so the staircase is visible above EM-tracker noise. step_bar is configuration; a fit
+keeps it fixed and fits the dead band.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .base import Effect, Param, register
+
+
+@register
+class Quantization(Effect):
+    name = "quantization"
+    params = (
+        Param("step_bar", "bar", 0.1, 1e-4, 1.0, "regulator resolution", fit=False),
+        Param("deadband_bar", "bar", 0.08, 0.0, 0.5, "pressure below which the regulator "
+              "outputs zero", fit_start=0.02),
+    )
+
+    def on_command(self, u, t):
+        step = float(self["step_bar"])
+        q = np.round(np.asarray(u, float) / step) * step
+        return np.where(np.asarray(u) < float(self["deadband_bar"]), 0.0, q)

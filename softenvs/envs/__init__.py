@@ -1,0 +1,1 @@
+"""Environment base classes shared by every robot."""

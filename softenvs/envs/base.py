@@ -1,0 +1,142 @@
+"""Base class of the soft-robot environments (the shape of Gymnasium's MujocoEnv).
+
+The base owns the simulator backend (``model``, ``data``, ``settle_time``, rendering, seeding,
+effect configuration); subclasses implement the task block: spaces, ``_get_obs``, ``_reward``,
+``_sample_goal``. Step modes: ``"quasistatic"`` applies the command, lets ``settle_time`` pass and
+returns the static equilibrium (the seeds' protocol); ``"dynamic"`` holds the command for
+``control_period`` seconds of time-stepped physics. Effect states evolve in both.
+"""
+
+from __future__ import annotations
+
+import warnings
+from typing import Any
+
+import gymnasium as gym
+import mujoco
+import numpy as np
+
+from ..effects import REGISTRY, Effect, effect_class
+
+
+def parse_effects(effects, robot) -> list[Effect]:
+    """None | "all" | "name" | [names] | {name: {param: value}} -> effect instances."""
+    if effects is None:
+        return []
+    if isinstance(effects, str):
+        if effects == "all":
+            names = [n for n, c in REGISTRY.items() if robot.kind in c.robots
+                     and (n != "crosstalk" or robot.n_segments > 1)]
+            return [REGISTRY[n](robot) for n in names]
+        effects = [effects]
+    if isinstance(effects, dict):
+        out = []
+        for name, params in effects.items():
+            if params is not None and not isinstance(params, dict):
+                raise ValueError(f"effect {name!r}: parameters must be a mapping, got {params!r}")
+            out.append(_make(name, robot, params or {}))
+        return out
+    if isinstance(effects, (list, tuple)):
+        out = []
+        for e in effects:
+            if isinstance(e, Effect):
+                out.append(e)
+            else:
+                out.append(_make(str(e), robot, {}))
+        return out
+    raise ValueError(f"effects must be None, 'all', a list of names or a mapping; got {effects!r}")
+
+
+def _make(name: str, robot, params: dict) -> Effect:
+    cls = effect_class(name)
+    if robot.kind not in cls.robots:
+        raise ValueError(f"effect {name!r} is not available for robot {robot.name!r}")
+    return cls(robot, **params)
+
+
+class SoftRobotEnv(gym.Env):
+    """Common backend plumbing. Subclasses set the spaces and the task."""
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 20}
+
+    def __init__(self, sim, step_mode: str = "quasistatic", settle_time: float = 2.0,
+                 control_period: float = 0.05, render_mode: str | None = None,
+                 width: int = 480, height: int = 360, invalid_action: str = "clip"):
+        if step_mode not in ("quasistatic", "dynamic"):
+            raise ValueError(f"step_mode must be 'quasistatic' or 'dynamic', got {step_mode!r}")
+        if render_mode not in (None, "rgb_array"):
+            raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
+        if invalid_action not in ("clip", "raise"):
+            raise ValueError("invalid_action must be 'clip' or 'raise'")
+        if settle_time <= 0 or control_period <= 0:
+            raise ValueError("settle_time and control_period must be positive (s)")
+        self.sim = sim
+        self.step_mode = step_mode
+        self.settle_time = float(settle_time)
+        self.control_period = float(control_period)
+        self.render_mode = render_mode
+        self.invalid_action = invalid_action
+        self._width, self._height = width, height
+        self._renderer = None
+        self._warned_clip = False
+
+    # Gymnasium MujocoEnv-compatible accessors
+    @property
+    def model(self) -> mujoco.MjModel:
+        return self.sim.model
+
+    @property
+    def data(self) -> mujoco.MjData:
+        return self.sim.data
+
+    @property
+    def dt(self) -> float:
+        return self.settle_time if self.step_mode == "quasistatic" else self.control_period
+
+    def _check_action(self, action) -> np.ndarray:
+        a = np.asarray(action, dtype=float).reshape(-1)
+        if a.shape != self.action_space.shape:
+            raise ValueError(f"action must have shape {self.action_space.shape}, got {a.shape}")
+        if not np.all(np.isfinite(a)):
+            raise ValueError(f"action contains NaN or inf: {a}")
+        lo, hi = self.action_space.low, self.action_space.high
+        if np.any(a < lo) or np.any(a > hi):
+            if self.invalid_action == "raise":
+                raise ValueError(f"action {a} outside [{lo}, {hi}] bar")
+            if not self._warned_clip:
+                warnings.warn(f"action outside [{lo.min()}, {hi.max()}] bar clipped "
+                              "(warned once per env)", stacklevel=3)
+                self._warned_clip = True
+            a = np.clip(a, lo, hi)
+        return a
+
+    def _advance_backend(self, a: np.ndarray) -> None:
+        if self.step_mode == "quasistatic":
+            self.sim.command(a)
+            self.sim.advance(self.settle_time)
+            self.sim.solve_static()
+        else:
+            self.sim.step_dynamic(a, self.control_period)
+            mujoco.mj_forward(self.sim.model, self.sim.data)
+
+    def render(self):
+        if self.render_mode != "rgb_array":
+            return None
+        if self._renderer is None:
+            self._renderer = mujoco.Renderer(self.model, self._height, self._width)
+        self._renderer.update_scene(self.data, camera="side")
+        return self._renderer.render()
+
+    def close(self):
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+
+    def _reset_backend(self, seed: int | None) -> None:
+        super().reset(seed=seed)
+        self.sim.reset(np.random.default_rng(self.np_random.integers(2**63)))
+
+    def _info_common(self) -> dict[str, Any]:
+        return {"applied_pressure_bar": self.sim.effective().copy(),
+                "commanded_pressure_bar": self.sim.commanded.copy(),
+                "effect_states": self.sim.effect_states(), "time_s": self.sim.t}

@@ -1,0 +1,140 @@
+"""Gymnasium environments of the two- and one-segment morphable-chamber manipulator (seed 000)."""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+from gymnasium import spaces
+
+from ...envs.base import SoftRobotEnv, parse_effects
+from ...sim.simulator import Measurement, Simulator
+from . import spec as pspec
+
+
+def _robot_for(n_segments: int, n_links: int | None, robot) -> pspec.RobotSpec:
+    r = robot if robot is not None else (pspec.RobotSpec() if n_segments == 2
+                                          else pspec.one_segment())
+    if n_links is not None:
+        r = r.replace(n_links=int(n_links))
+    return r
+
+
+class SoftPneumaticEnv(SoftRobotEnv):
+    """Reach a target with the distal tip of a soft pneumatic manipulator (seed 000).
+
+    ``SoftPneumatic2Seg-v0`` (two segments, 6 chambers) and ``SoftPneumatic1Seg-v0`` (one segment,
+    3 chambers). Mounted horizontally, so gravity bends the robot.
+
+    **Action** (Box, float32): chamber pressures in bar, ``[0, p_max]`` (default 1.8 bar).
+
+    | index | chamber | unit |
+    |---|---|---|
+    | 0-2 | proximal segment chambers 1-3 (at 0, 120, 240 deg) | bar |
+    | 3-5 | distal segment chambers 1-3 (2-segment env only) | bar |
+
+    Out-of-range actions are clipped with a warning (``invalid_action="raise"`` raises);
+    NaN/inf or a wrong shape raises ``ValueError``: an observation is never NaN.
+
+    **Observation** (Box, float64), in the base EM sensor's frame:
+
+    | index | quantity | unit |
+    |---|---|---|
+    | 7i+0..7i+2 | position of tip sensor i (i = 0 proximal, 1 distal) | m |
+    | 7i+3..7i+6 | orientation of tip sensor i, quaternion (w, x, y, z) | 1 |
+    | 7n..7n+2 | current target of the distal tip | m |
+
+    **Reward**: minus the distal tip's distance to the target (m); ``info["reward_distance"]``
+    holds the same term. **Episode end**: never terminates; ``TimeLimit`` truncates after
+    ``max_episode_steps`` (50). ``info["is_success"]`` is distance < ``success_tolerance``.
+
+    **Arguments**: ``step_mode`` "quasistatic" (default; settle ``settle_time`` = 2.0 s, then the
+    static equilibrium) or "dynamic" (``control_period`` = 0.05 s of physics per step);
+    ``effects``: None | "all" | [names] | {name: {param: value}} (names of shared/EFFECTS.md);
+    ``model``: a fitted model file (YAML, see softenvs.modelfile) whose robot, measurement and
+    effects are used, with ``effects`` overriding its effects by name; ``n_links``: links per
+    segment; ``noise``: add the measurement noise to observations; ``render_mode``: "rgb_array".
+
+    **Info**: ``reward_distance``, ``is_success``, ``applied_pressure_bar`` (after effects),
+    ``commanded_pressure_bar``, ``effect_states``, ``time_s``.
+
+    **Version history**: v0, first release.
+    """
+
+    def __init__(self, n_segments: int = 2, step_mode: str = "quasistatic",
+                 effects=None, model: str | None = None, settle_time: float = 2.0,
+                 control_period: float = 0.05, n_links: int | None = None, robot=None,
+                 noise: bool = True, success_tolerance: float = 1e-3,
+                 render_mode: str | None = None, invalid_action: str = "clip", backend="sim",
+                 rig=None):
+        if backend != "sim":
+            raise ValueError("backend must be 'sim' (the hardware bridge is hw_bridge's)")
+        measurement = None
+        if model is not None:
+            from ...modelfile import load_model, robot_from_dict
+
+            doc = load_model(model)
+            robot = robot_from_dict(pspec.RobotSpec, pspec.SegmentSpec, doc["robot"])
+            if robot.n_segments != n_segments:
+                raise ValueError(f"{model}: a {robot.n_segments}-segment model cannot drive a "
+                                 f"{n_segments}-segment env")
+            measurement = Measurement.from_dict(doc["measurement"])
+            merged = dict(doc["effects"])
+            if isinstance(effects, dict):
+                merged.update(effects)
+            elif effects is not None:
+                for e in parse_effects(effects, robot):
+                    merged.setdefault(e.name, e.to_dict())
+            effects = merged
+        robot = _robot_for(n_segments, n_links, robot)
+        sim = Simulator(robot, parse_effects(effects, robot), measurement)
+        super().__init__(sim, step_mode, settle_time, control_period, render_mode,
+                         invalid_action=invalid_action)
+        self.robot = robot
+        self.noise = bool(noise)
+        self.success_tolerance = float(success_tolerance)
+        self._goal_sim = Simulator(robot, [], measurement)
+        n_tips = robot.n_segments
+        self.action_space = spaces.Box(0.0, robot.p_max, (robot.n_chambers,), np.float32)
+        lo = np.concatenate([np.r_[np.full(3, -np.inf), -np.ones(4)]] * n_tips
+                            + [np.full(3, -np.inf)])
+        self.observation_space = spaces.Box(lo, -lo, dtype=np.float64)
+        self.goal = np.zeros(3)
+
+    def _sample_goal(self) -> np.ndarray:
+        """A reachable distal-tip target: the nominal robot's tip for random pressures."""
+        p = self.np_random.uniform(0.0, self.robot.p_max, self.robot.n_chambers)
+        self._goal_sim.reset()
+        self._goal_sim.command(p)
+        return self._goal_sim.measure(noise=False)[-1].copy()
+
+    def _get_obs(self, noisy: bool) -> np.ndarray:
+        pos, rot = self.sim.tip_poses()
+        if noisy and self.noise and self.sim.measurement.noise_m > 0:
+            pos = pos + self.sim.rng.normal(0.0, self.sim.measurement.noise_m, pos.shape)
+        parts = []
+        for i in range(len(pos)):
+            q = np.zeros(4)
+            mujoco.mju_mat2Quat(q, rot[i].reshape(-1))
+            parts += [pos[i], q]
+        self._last_pos = pos
+        return np.concatenate(parts + [self.goal])
+
+    def _reward(self):
+        dist = float(np.linalg.norm(self._last_pos[-1] - self.goal))
+        return -dist, {"reward_distance": -dist, "is_success": dist < self.success_tolerance}
+
+    def reset(self, *, seed=None, options=None):
+        self._reset_backend(seed)
+        self.goal = self._sample_goal()
+        self.sim.solve_static()
+        obs = self._get_obs(noisy=True)
+        _, terms = self._reward()
+        return obs, {**terms, **self._info_common()}
+
+    def step(self, action):
+        a = self._check_action(action)
+        self._advance_backend(a)
+        obs = self._get_obs(noisy=True)
+        reward, terms = self._reward()
+        info = {**terms, **self._info_common()}
+        return obs, reward, False, False, info

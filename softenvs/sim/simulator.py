@@ -1,0 +1,217 @@
+"""The simulator backend: a nominal MuJoCo model plus a chain of effects, stepped in time.
+
+Time semantics (shared by the envs and log replay): ``command(u)`` sends pressures at the current
+time t; they reach the chambers at t + delay. ``measure()`` returns the sensors at t: with no
+delay a command is seen by a measurement taken at the same instant (its instantaneous elastic
+part; creep adds the rest over time). ``advance(dt)`` lets time pass with the commands held,
+splitting at the instants where delayed commands arrive so that creep is integrated exactly.
+
+Signal path: commanded p -> on_command (regulator: quantization) -> delay -> on_apply (hysteresis)
+-> creep (LTI) -> chamber actuators of the MJCF (asymmetry and crosstalk live in its tendons) ->
+static or dynamic solve (stiffening and drift edit the joint stiffness per solve) -> sensors ->
+measurement frame (mounting of the base EM sensor) and noise.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import mujoco
+import numpy as np
+
+from ..effects import Effect
+from .statics import StaticSolver
+
+# the order in which effects sit on the signal path, whatever order the user lists them in
+ORDER = ["quantization", "delay", "hysteresis", "creep", "asymmetry", "crosstalk", "payload",
+         "stiffening", "drift"]
+
+
+def _rotvec_to_mat(rv) -> np.ndarray:
+    rv = np.asarray(rv, float)
+    th = np.linalg.norm(rv)
+    if th < 1e-12:
+        return np.eye(3)
+    k = rv / th
+    K = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
+    return np.eye(3) + np.sin(th) * K + (1 - np.cos(th)) * K @ K
+
+
+@dataclass
+class Measurement:
+    """Nominal measurement model: where the robot sits in the base sensor's frame, and noise.
+
+    translation_m: robot base origin in the base sensor frame (m). rotvec_rad: rotation of the
+    robot frame in the base sensor frame (axis-angle, rad). noise_m: std of the EM position noise
+    (m), per axis.
+    """
+
+    translation_m: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    rotvec_rad: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    noise_m: float = 5e-5
+
+    def rotation(self) -> np.ndarray:
+        return _rotvec_to_mat(self.rotvec_rad)
+
+    def to_dict(self) -> dict:
+        return {"translation_m": np.asarray(self.translation_m, float).tolist(),
+                "rotvec_rad": np.asarray(self.rotvec_rad, float).tolist(),
+                "noise_m": float(self.noise_m)}
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "Measurement":
+        return cls(np.asarray(d.get("translation_m", [0, 0, 0]), float),
+                   np.asarray(d.get("rotvec_rad", [0, 0, 0]), float), float(d.get("noise_m", 5e-5)))
+
+
+class Simulator:
+    """One robot (a RobotSpec with build_spec/ModelOptions) with effects and a measurement model."""
+
+    def __init__(self, robot, effects: list[Effect] = (), measurement: Measurement | None = None,
+                 builder=None):
+        from ..robots.pneumatic import spec as pspec  # default builder: the flagship's
+
+        self.robot = robot
+        self.measurement = measurement or Measurement()
+        names = [e.name for e in effects]
+        if len(set(names)) != len(names):
+            raise ValueError(f"effect listed twice: {names}")
+        self.effects = sorted(effects, key=lambda e: ORDER.index(e.name) if e.name in ORDER else 99)
+        self._builder = builder or pspec
+        opts = self._builder.ModelOptions.nominal(robot)
+        for e in self.effects:
+            if e.implements("edit_model"):
+                e.edit_model(opts, robot)
+        self.opts = opts
+        self.model = self._builder.build_model(robot, opts)
+        self.data = mujoco.MjData(self.model)
+        self.solver = StaticSolver(self.model, self.data)
+        self.nu = self.model.nu
+        jseg = np.array([int(self.model.joint(i).name.split("_")[0][3:]) - 1
+                         if self.model.joint(i).name.startswith("seg") else 0
+                         for i in range(self.model.njnt)])
+        self.base = {"stiffness": self.model.jnt_stiffness.copy(), "joint_segment": jseg}
+        self._on_command = [e for e in self.effects if e.implements("on_command")]
+        self._on_apply = [e for e in self.effects if e.implements("on_apply")]
+        self._lti = [e for e in self.effects if e.implements("advance")]
+        self._plant = [e for e in self.effects if e.implements("update_model")]
+        self._delay = sum(e.delay_s() for e in self.effects if e.implements("delay_s"))
+        self.tip_sites = [self.model.site(n).id for n in robot.tip_sensor_names()]
+        self._R = self.measurement.rotation()
+        self._t0 = np.asarray(self.measurement.translation_m, float)
+        self.reset()
+
+    # ------------------------------------------------------------------ state
+    def reset(self, rng: np.random.Generator | None = None) -> None:
+        self.rng = rng if rng is not None else np.random.default_rng(0)
+        self.t = 0.0
+        self._queue: list[tuple[float, np.ndarray]] = []
+        self.commanded = np.zeros(self.nu)
+        self.pressure = np.zeros(self.nu)  # reaching the chambers (after regulator and delay)
+        self.applied = np.zeros(self.nu)  # after rate-independent effects
+        for e in self.effects:
+            e.reset(self.rng)
+        mujoco.mj_resetData(self.model, self.data)
+        self.q = np.zeros(self.model.nq)
+        self._set_pressure(np.zeros(self.nu))
+
+    def _set_pressure(self, p: np.ndarray) -> None:
+        self.pressure = p
+        v = p
+        for e in self._on_apply:
+            v = e.on_apply(v)
+        self.applied = v
+
+    def command(self, u) -> None:
+        """Send commanded pressures (bar) at the current time."""
+        u = np.asarray(u, float)
+        for e in self._on_command:
+            u = e.on_command(u, self.t)
+        self.commanded = u
+        if self._delay <= 0:
+            self._set_pressure(u)
+        else:
+            self._queue.append((self.t + self._delay, u))
+
+    def advance(self, dt: float) -> None:
+        """Let dt seconds pass with the commands held (effects evolve exactly)."""
+        t_end = self.t + dt
+        while self._queue and self._queue[0][0] <= t_end + 1e-9:
+            ta, u = self._queue.pop(0)
+            self._lti_advance(max(ta - self.t, 0.0))
+            self.t = max(ta, self.t)
+            self._set_pressure(u)
+        self._lti_advance(t_end - self.t)
+        self.t = t_end
+
+    def _lti_advance(self, dt: float) -> None:
+        if dt > 0:
+            for e in self._lti:
+                e.advance(self.applied, dt)
+
+    def effective(self) -> np.ndarray:
+        """Generalised chamber pressures (bar) the actuators see now."""
+        v = self.applied
+        for e in self._lti:
+            v = e.output(v)
+        return v
+
+    def _update_plant(self) -> None:
+        if self._plant:
+            self.model.jnt_stiffness[:] = self.base["stiffness"]
+            for e in self._plant:
+                e.update_model(self.model, self.pressure, self.t, self.base)
+
+    # ---------------------------------------------------------------- solving
+    def solve_static(self) -> None:
+        """Static equilibrium for the effective pressures now (quasi-static plant)."""
+        self.data.ctrl[:] = self.effective()
+        self._update_plant()
+        self.q = self.solver.solve(self.q)
+
+    def step_dynamic(self, u, period: float) -> None:
+        """Hold command u for ``period`` seconds of time-stepped dynamics."""
+        self.command(u)
+        h = self.model.opt.timestep
+        n = max(1, int(round(period / h)))
+        for _ in range(n):
+            self.data.ctrl[:] = self.effective()
+            self._update_plant()
+            mujoco.mj_step(self.model, self.data)
+            self.advance(h)
+        self.q = self.data.qpos.copy()
+
+    # ------------------------------------------------------------ measurement
+    def tip_poses(self) -> tuple[np.ndarray, np.ndarray]:
+        """Noise-free tip positions (n_tips, 3) m and rotation matrices (n_tips, 3, 3) in the
+        base sensor frame (mounting applied), from the current data."""
+        d = self.data
+        base = self.model.site("base_sensor").id
+        Rb = d.site_xmat[base].reshape(3, 3)
+        pb = d.site_xpos[base]
+        pos = np.empty((len(self.tip_sites), 3))
+        rot = np.empty((len(self.tip_sites), 3, 3))
+        for i, s in enumerate(self.tip_sites):
+            p_r = Rb.T @ (d.site_xpos[s] - pb)
+            R_r = Rb.T @ d.site_xmat[s].reshape(3, 3)
+            pos[i] = self._R @ p_r + self._t0
+            rot[i] = self._R @ R_r
+        return pos, rot
+
+    def measure(self, noise: bool = True) -> np.ndarray:
+        """Measured tip positions (n_tips, 3) in m, base sensor frame, after a static solve."""
+        self.solve_static()
+        pos, _ = self.tip_poses()
+        if noise and self.measurement.noise_m > 0:
+            pos = pos + self.rng.normal(0.0, self.measurement.noise_m, pos.shape)
+        return pos
+
+    def effect_states(self) -> dict:
+        return {e.name: e.state() for e in self.effects if e.state()}
+
+    def replace(self, **kw) -> "Simulator":
+        return Simulator(kw.get("robot", self.robot), kw.get("effects", self.effects),
+                         kw.get("measurement", self.measurement), self._builder)
+
+
+__all__ = ["Simulator", "Measurement", "ORDER"]

@@ -204,11 +204,13 @@ def build_spec(robot: RobotSpec, opts: ModelOptions | None = None, *,
             last = li == robot.n_links - 1
             ln = h / 2 if last else h
             child = body.add_body(name=f"seg{si + 1}_link{li + 1}", pos=[0, 0, pos])
-            jx = child.add_joint(name=f"seg{si + 1}_bx{li + 1}", type=mujoco.mjtJoint.mjJNT_HINGE,
-                                 axis=[1, 0, 0], stiffness=[k, 0, 0], damping=seg.damping)
-            jy = child.add_joint(name=f"seg{si + 1}_by{li + 1}", type=mujoco.mjtJoint.mjJNT_HINGE,
-                                 axis=[0, 1, 0], stiffness=[k, 0, 0], damping=seg.damping)
-            del jx, jy
+            # alternate the hinge order node by node so the x-then-y bias of serial hinges
+            # cancels between neighbours (keeps the 120 deg symmetry of the workspace)
+            order = ("x", "y") if li % 2 == 0 else ("y", "x")
+            for ax in order:
+                child.add_joint(name=f"seg{si + 1}_b{ax}{li + 1}", type=mujoco.mjtJoint.mjJNT_HINGE,
+                                axis=[1, 0, 0] if ax == "x" else [0, 1, 0], stiffness=[k, 0, 0],
+                                damping=seg.damping)
             mass = m_link / 2 if last else m_link
             child.mass = mass
             child.ipos = [0, 0, ln / 2]

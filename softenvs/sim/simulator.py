@@ -112,6 +112,7 @@ class Simulator:
         for e in self.effects:
             e.reset(self.rng)
         mujoco.mj_resetData(self.model, self.data)
+        self._last_key = None
         self.q = np.zeros(self.model.nq)
         self._set_pressure(np.zeros(self.nu))
 
@@ -164,10 +165,18 @@ class Simulator:
 
     # ---------------------------------------------------------------- solving
     def solve_static(self) -> None:
-        """Static equilibrium for the effective pressures now (quasi-static plant)."""
-        self.data.ctrl[:] = self.effective()
+        """Static equilibrium for the effective pressures now (quasi-static plant).
+
+        Skipped when neither the effective pressures nor the stiffness changed since the last
+        solve (holds without creep or drift), which leaves data exactly as that solve did."""
+        ctrl = self.effective()
         self._update_plant()
+        key = (ctrl.tobytes(), self.model.jnt_stiffness.tobytes())
+        if key == self._last_key:
+            return
+        self.data.ctrl[:] = ctrl
         self.q = self.solver.solve(self.q)
+        self._last_key = key
 
     def step_dynamic(self, u, period: float) -> None:
         """Hold command u for ``period`` seconds of time-stepped dynamics."""
@@ -180,6 +189,7 @@ class Simulator:
             mujoco.mj_step(self.model, self.data)
             self.advance(h)
         self.q = self.data.qpos.copy()
+        self._last_key = None
 
     # ------------------------------------------------------------ measurement
     def tip_poses(self) -> tuple[np.ndarray, np.ndarray]:

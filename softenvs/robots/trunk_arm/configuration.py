@@ -38,12 +38,15 @@ Ambiguities in the paper and how they are resolved here:
   With it, t(s) is not tangent to R(s) e_z and a straight segment would put s = 1/2 at a quarter
   of its length; without it, dt/ds = (L0 + delta_L) R(s) e_z and the arc has length L0 + delta_L.
   The factor is dropped. Both forms agree at s = 1, the only value Algorithm 1 uses.
-* Algorithm 1 divides by sin(Delta/d) and by R[3,3] - 1, which vanish for a straight segment, and
-  takes arccos(R[3,3]), whose derivative is unbounded there. ``configuration_from_poses`` runs the
-  same steps but evaluates arccos(R33) as atan2(sin, R33) with sin taken from the rotation's
-  third row and column (identical for an exact rotation of eq. 1), and the quotients through
-  sinc, so the result is exact through the straight configuration. Bending angles must be below
-  pi (arccos' range; sin(Delta/d) = 0 again at pi).
+* Algorithm 1 divides by sin(Delta/d) and by R[3,3] - 1, which vanish for a straight segment
+  (0/0, NaN, and also for any bend below about 1e-8 rad, where R[3,3] rounds to 1).
+  ``configuration_from_poses`` runs the same steps with the quotients written through sinc,
+  Delta/sin(Delta/d) = d/sinc(theta) and Delta^2/(R33 - 1) = -2 d^2/sinc(theta/2)^2, which have
+  finite limits, so the result is exact through the straight configuration. It also takes
+  theta = arccos(R33) as atan2(sin, R33), with sin from the rotation's third row and column
+  (identical for an exact rotation of eq. 1, and accurate near straight where arccos is not; the
+  returned q is insensitive to that error). Bending angles must be below pi (arccos' range;
+  sin(Delta/d) = 0 again at pi).
 * The printed combinations Delta_x = (L2 - L1)/2, Delta_y = (L4 - L3)/2 pair neighbouring
   actuators, while Section IV-A says that inflating actuators 1, 2, 3, 4 bends the segment along
   -x, -y, +x, +y, i.e. actuators 1, 2, 3, 4 sit at +x, +y, -x, -y (x pointing at the first sensor,
@@ -192,8 +195,10 @@ def configuration_from_poses(poses, L0, d):
         Delta_y,i = t[2] Delta_i^2 / (d_i (L0,i + delta_Li)(R[3,3] - 1))
 
     evaluated without the removable singularity of the straight segment: with
-    theta = atan2(sin, R33) (= arccos R33), Delta/sin(Delta/d) = d/sinc(theta) and
-    Delta^2/(R33 - 1) = -2 d^2/sinc(theta/2)^2. Valid for bending angles below pi.
+    theta = Delta/d = atan2(sin, R33) (= arccos R33), Delta/sin(Delta/d) = d/sinc(theta) and
+    Delta^2/(R33 - 1) = -2 d^2/sinc(theta/2)^2. Valid for bending angles below pi. For measured
+    poses that are not exactly of the form of eq. (1), theta combines R33 with the tilt of the
+    tip axis instead of R33 alone; the two agree to the measurement noise.
     """
     poses = _check_poses(poses)
     n = poses.shape[-3]
@@ -210,8 +215,10 @@ def configuration_from_poses(poses, L0, d):
 def algorithm1_verbatim(poses, L0, d):
     """Algorithm 1 exactly as printed (same inputs and output as ``configuration_from_poses``).
 
-    Kept as the reference transcription: it returns NaN for a straight segment (0/0) and loses
-    accuracy near it (arccos of a number close to 1); use ``configuration_from_poses``.
+    Kept as the reference transcription: it returns NaN (0/0) for a straight segment and for any
+    bend small enough that R[3,3] rounds to 1 (below about 1e-8 rad in double precision), and
+    its intermediate Delta_i carries a relative error of order eps/theta^2 near straight (the
+    error cancels in Delta_x, Delta_y). Use ``configuration_from_poses``.
     """
     poses = _check_poses(poses)
     n = poses.shape[-3]

@@ -1,0 +1,435 @@
+"""``softenvs`` command line: synth, replay, compare, calibrate, diagnose, demo.
+
+Bad input ends with a one-line error and exit code 2 (no traceback); outputs are written only
+after the work succeeded, so a failing run never truncates an existing file.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from .logs import LogError
+
+ENV_IDS = ("SoftPneumatic2Seg-v0", "SoftPneumatic1Seg-v0")
+
+
+class UsageError(Exception):
+    pass
+
+
+def _robot_and_model(env: str, model: str | None):
+    from .modelfile import load_model, robot_from_dict
+    from .robots.pneumatic import spec as pspec
+    from .sim.simulator import Measurement
+
+    if env not in ENV_IDS:
+        raise UsageError(f"unknown env {env!r}; choose one of {', '.join(ENV_IDS)}")
+    robot = pspec.RobotSpec() if env == "SoftPneumatic2Seg-v0" else pspec.one_segment()
+    if model is None:
+        return robot, {}, None, {}
+    doc = load_model(model)
+    if doc["env"] != env:
+        raise UsageError(f"{model} is a model of {doc['env']}, not {env}")
+    robot = robot_from_dict(pspec.RobotSpec, pspec.SegmentSpec, doc["robot"])
+    return robot, dict(doc["effects"]), Measurement.from_dict(doc["measurement"]), \
+        doc.get("provenance", {}).get("nominal", {})
+
+
+def _spinner(text):
+    from rich.progress import Progress, SpinnerColumn, TextColumn, TimeElapsedColumn
+
+    p = Progress(SpinnerColumn(), TextColumn(text), TimeElapsedColumn(), transient=True)
+    return p
+
+
+def _run_with_spinner(text, fn, *a, **kw):
+    with _spinner(text) as p:
+        p.add_task(text, total=None)
+        return fn(*a, **kw)
+
+
+def _effects_arg(s: str | None) -> list[str]:
+    from .effects import REGISTRY
+
+    if s in (None, "", "none"):
+        return []
+    names = [x.strip() for x in s.split(",") if x.strip()]
+    for n in names:
+        if n not in REGISTRY:
+            raise UsageError(f"unknown effect {n!r}; known: {', '.join(sorted(REGISTRY))}")
+    return names
+
+
+def cmd_synth(a):
+    from .envs.base import parse_effects
+    from .logs import save_korn_raw
+    from .replay import synth
+    from .sim.simulator import Simulator
+
+    robot, eff_model, meas, _ = _robot_and_model(a.env, a.model)
+    names = _effects_arg(a.effects)
+    effects = parse_effects({**eff_model, **{n: {} for n in names}}, robot)
+    if a.commands < 1:
+        raise UsageError("--commands must be at least 1")
+    log = _run_with_spinner("synthesising", synth, Simulator(robot, effects, meas), a.env,
+                            a.commands, a.seed)
+    out = Path(a.out)
+    if a.format == "korn-raw":
+        if robot.n_segments != 2:
+            raise UsageError("korn-raw needs the two-segment robot")
+        save_korn_raw(log, out)
+    else:
+        out = log.save(out)
+    print(f"wrote {out} ({len(log)} samples, {a.commands} commands, effects: "
+          f"{', '.join(names) or 'none'})")
+
+
+def _sim_from(a):
+    from .envs.base import parse_effects
+    from .sim.simulator import Simulator
+
+    robot, eff, meas, _ = _robot_and_model(a.env, a.model)
+    return Simulator(robot, parse_effects(eff, robot), meas)
+
+
+def cmd_replay(a):
+    from .logs import load_log
+    from .replay import replay_log
+
+    log = load_log(a.log)
+    sim = _sim_from(a)
+    _check_shape(log, sim, a.log)
+    out = _run_with_spinner("replaying", replay_log, sim, log, a.env)
+    path = out.save(a.out)
+    print(f"wrote {path} ({len(out)} samples)")
+
+
+def _check_shape(log, sim, name):
+    if log.u.shape[1] != sim.nu:
+        raise UsageError(f"{name}: {log.u.shape[1]} command columns, {sim.robot.name} has {sim.nu}")
+
+
+def cmd_compare(a):
+    from . import report as rp
+    from .fit import kabsch, rmse
+    from .logs import load_log
+    from .replay import replay
+
+    log = load_log(a.log)
+    sim = _sim_from(a)
+    _check_shape(log, sim, a.log)
+    pos = _run_with_spinner("replaying", replay, sim, log.t, log.u)
+    meas = log.positions()
+    if a.model is None:  # an unfitted model: align the frames rigidly (the mounting transform)
+        R, t = kabsch(pos.reshape(-1, 3), meas.reshape(-1, 3))
+        pos = pos @ R.T + t
+    err = pos - meas
+    since = log.samples_since_change()
+    settled = since >= 3
+    res = {"env": a.env, "log": str(a.log), "rmse_mm": rmse(err),
+           "per_sensor": {r: {"all_rmse_mm": rmse(err[:, i]),
+                              "settled_rmse_mm": rmse(err[settled, i]),
+                              "transient_rmse_mm": rmse(err[~settled, i])}
+                          for i, r in enumerate(log.roles)}}
+    for r, v in res["per_sensor"].items():
+        print(f"{r:14s} all {v['all_rmse_mm']:.3f} mm  settled {v['settled_rmse_mm']:.3f} mm  "
+              f"transient {v['transient_rmse_mm']:.3f} mm")
+    if a.json:
+        Path(a.json).write_text(json.dumps(res, indent=2))
+    if a.report:
+        html = rp.page(f"compare {Path(a.log).name}", [
+            ("errors", rp.table([{"sensor": r, **{k: f"{x:.3f}" for k, x in v.items()}}
+                                 for r, v in res["per_sensor"].items()],
+                                ["sensor", "all_rmse_mm", "settled_rmse_mm", "transient_rmse_mm"])),
+            ("measured vs simulated", rp._png(rp.fig_time(log, pos))),
+            ("error over the workspace", rp._png(rp.fig_workspace_error(log, pos)))])
+        Path(a.report).write_text(html)
+
+
+def _fit_json(env, fit, model_file):
+    return {"env": env, "effects": [e.name for e in fit.effects],
+            "heldout_rmse_mm": fit.heldout_rmse_mm,
+            "per_sensor_heldout_rmse_mm": fit.per_sensor_heldout_rmse_mm,
+            "train_rmse_mm": fit.train_rmse_mm, "params": fit.params,
+            "unidentified": fit.flags, "model_file": str(model_file)}
+
+
+def calibrate(log, env, robot, effects: dict, start_nominal, train_fraction, auto=False):
+    from .diagnose import diagnose
+    from .fit import fit_model, start_from
+
+    fit = fit_model(log, env, robot, effects, start_nominal=start_nominal,
+                    train_fraction=train_fraction)
+    if not auto:
+        return fit, []
+    rounds = []
+    while True:
+        doc, _ = diagnose(log, env, robot, {e.name: e.to_dict() for e in fit.effects},
+                          start_nominal=fit.nominal, train_fraction=train_fraction)
+        if not doc["ranking"]:
+            break
+        top = doc["ranking"][0]
+        kw = start_from(fit)
+        kw["effects"][top["effect"]] = {}
+        new = fit_model(log, env, robot, **kw, train_fraction=train_fraction)
+        rounds.append({"added": top["effect"], "before_mm": fit.heldout_rmse_mm,
+                       "after_mm": new.heldout_rmse_mm})
+        if new.heldout_rmse_mm >= 0.98 * fit.heldout_rmse_mm:
+            rounds[-1]["kept"] = False
+            break
+        rounds[-1]["kept"] = True
+        fit = new
+    return fit, rounds
+
+
+def cmd_calibrate(a):
+    from .logs import load_log
+    from .modelfile import save_model
+
+    log = load_log(a.log)
+    robot, eff_model, _, nominal = _robot_and_model(a.env, a.model)
+    spec = a.effects or "none"
+    auto = spec == "auto"
+    if auto or spec == "none":
+        effects = dict(eff_model) if a.model else {}
+    elif spec.startswith("+"):
+        effects = dict(eff_model)
+        for n in _effects_arg(spec[1:]):
+            effects[n] = {}
+    else:
+        effects = {n: eff_model.get(n, {}) for n in _effects_arg(spec)}
+    fit, rounds = _run_with_spinner("calibrating", calibrate, log, a.env, robot, effects,
+                                    nominal, a.train_fraction, auto)
+    out = save_model(a.out, a.env, fit.robot, fit.measurement, fit.effects,
+                     {"log": str(a.log), "heldout_rmse_mm": fit.heldout_rmse_mm,
+                      "nominal": fit.nominal, "rounds": rounds})
+    doc = _fit_json(a.env, fit, out)
+    print(f"effects: {', '.join(doc['effects']) or 'none'}; held-out RMSE "
+          f"{fit.heldout_rmse_mm:.3f} mm (" + ", ".join(
+              f"{k} {v:.3f}" for k, v in fit.per_sensor_heldout_rmse_mm.items()) + ")")
+    for f in fit.flags:
+        print(f"not identified: {f}")
+    if a.json:
+        Path(a.json).write_text(json.dumps(doc, indent=2))
+    print(f"wrote {out}")
+
+
+def diagnose_report(log, doc, extras, robot, log_path, env, out_html):
+    from . import report as rp
+
+    base = extras["base"]
+    res = base.residual(log)
+    secs = [("ranking", rp.table(doc["ranking"], ["effect", "heldout_rmse_mm", "improvement",
+                                                  "evidence"])),
+            ("data checks", "<pre>" + json.dumps(extras["checks"], indent=1) + "</pre>"),
+            ("where the model fails over the workspace",
+             rp._png(rp.fig_workspace_error(log, base.sim_pos))),
+            ("loops", rp._png(rp.fig_loops(log, res, robot))),
+            ("residual vs. the other segment's command", rp._png(rp.fig_other_segment(log, res, robot))),
+            ("residual within holds", rp._png(rp.fig_within_hold(log, res))),
+            ("residual over time", rp._png(rp.fig_over_time(log, res))),
+            ("correlations", rp._png(rp.fig_correlations(extras["correlations"])))]
+    for r in doc["ranking"][:2]:
+        f = extras["fits"][r["effect"]]
+        secs.append((f"before / after adding {r['effect']}",
+                     rp._png(rp.fig_time(log, f.sim_pos, f"with {r['effect']}: held-out "
+                                                          f"{f.heldout_rmse_mm:.3f} mm"))))
+    if doc["ranking"]:
+        top = doc["ranking"][0]["effect"]
+        secs.append(("next step", f"<pre>softenvs calibrate {log_path} --env {env} "
+                                  f"--effects +{top} --out model.yaml</pre>"))
+    Path(out_html).write_text(rp.page(f"diagnosis of {Path(log_path).name}", secs))
+
+
+def cmd_diagnose(a):
+    from .diagnose import diagnose
+    from .logs import load_log
+
+    log = load_log(a.log)
+    robot, eff_model, _, nominal = _robot_and_model(a.env, a.model)
+    doc, extras = _run_with_spinner("diagnosing", diagnose, log, a.env, robot, eff_model,
+                                    start_nominal=nominal or None,
+                                    train_fraction=a.train_fraction, log_name=str(a.log))
+    _print_ranking(doc)
+    Path(a.json).write_text(json.dumps(doc, indent=2))
+    if a.report:
+        diagnose_report(log, doc, extras, robot, a.log, a.env, a.report)
+
+
+def _print_ranking(doc):
+    print(f"baseline held-out RMSE {doc['baseline']['heldout_rmse_mm']:.3f} mm, noise floor "
+          f"{doc['noise_floor_mm']:.3f} mm")
+    for i, r in enumerate(doc["ranking"]):
+        print(f"{i + 1}. {r['effect']:13s} {r['heldout_rmse_mm']:.3f} mm "
+              f"({100 * r['improvement']:+.0f} %)")
+
+
+def cmd_demo(a):
+    from .diagnose import diagnose
+    from .envs.base import parse_effects
+    from .fit import fit_model, start_from
+    from .logs import load_log
+    from .replay import synth
+    from .robots.pneumatic import spec as pspec
+    from .sim.simulator import Simulator
+
+    out = Path(a.out)
+    out.mkdir(parents=True, exist_ok=True)
+    env = "SoftPneumatic2Seg-v0"
+    robot = pspec.RobotSpec()
+    if a.log:
+        log = load_log(a.log)
+        log_path = a.log
+        hidden = "unknown"
+    else:
+        hidden = "creep"
+        log = synth(Simulator(robot, parse_effects([hidden], robot)), env, a.commands, a.seed)
+        log_path = str(log.save(out / "demo_log.csv"))
+        print(f"synthesised {log_path}: {a.commands} commands, hidden effect kept secret "
+              f"from the diagnosis (it is '{hidden}')")
+    doc, extras = _run_with_spinner("diagnosing", diagnose, log, env, robot, {},
+                                    log_name=log_path)
+    _print_ranking(doc)
+    (out / "diagnosis.json").write_text(json.dumps(doc, indent=2))
+    diagnose_report(log, doc, extras, robot, log_path, env, out / "report.html")
+    top = doc["ranking"][0]["effect"]
+    kw = start_from(extras["base"])
+    kw["effects"][top] = {}
+    fit = _run_with_spinner(f"calibrating with {top}", fit_model, log, env, robot, **kw)
+    from .modelfile import save_model
+
+    save_model(out / "model.yaml", env, fit.robot, fit.measurement, fit.effects,
+               {"log": log_path, "heldout_rmse_mm": fit.heldout_rmse_mm, "nominal": fit.nominal})
+    _effect_plots(out)
+    print()
+    print("| step | held-out RMSE (mm) |")
+    print("|---|---|")
+    print(f"| nominal model | {doc['baseline']['heldout_rmse_mm']:.3f} |")
+    print(f"| + {top} (named by diagnose) | {fit.heldout_rmse_mm:.3f} |")
+    print(f"\nnoise floor {doc['noise_floor_mm']:.3f} mm; hidden effect: {hidden}; "
+          f"report {out / 'report.html'}, model {out / 'model.yaml'}")
+
+
+def _effect_plots(out: Path):
+    """The hysteresis loop and segment 2's crosstalk motion, as PNGs."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from .envs.base import parse_effects
+    from .robots.pneumatic import spec as pspec
+    from .sim.simulator import Simulator
+
+    robot = pspec.RobotSpec()
+    fig, ax = plt.subplots(figsize=(5, 4))
+    ps = np.r_[np.linspace(0, 1.6, 33), np.linspace(1.6, 0, 33)]
+    for w in (0.0, 0.06, 0.12):
+        sim = Simulator(robot, parse_effects({"hysteresis": {"width_bar": [w, w]}}, robot))
+        x = []
+        for p in ps:
+            sim.command([p, 0, 0, 0, 0, 0])
+            sim.advance(2.0)
+            x.append(-1e3 * sim.measure(noise=False)[0, 0])
+        ax.plot(ps, x, label=f"width {w} bar")
+    ax.set_xlabel("chamber 1 pressure (bar)")
+    ax.set_ylabel("proximal tip deflection (mm)")
+    ax.set_title("hysteresis: up and down sweep")
+    ax.legend()
+    fig.savefig(out / "hysteresis_loop.png", dpi=100, bbox_inches="tight")
+    plt.close(fig)
+    fig, ax = plt.subplots(figsize=(5, 4))
+    for name, eff in (("no crosstalk", None), ("crosstalk", ["crosstalk"])):
+        sim = Simulator(robot, parse_effects(eff, robot))
+        sim.model.opt.gravity[:] = 0
+        eta = []
+        for p in ps[:33]:
+            sim.command([p, 0, 0, 0, 0, 0])
+            sim.advance(2.0)
+            sim.measure(noise=False)
+            pos, rot = sim.tip_poses()
+            l2 = robot.segments[1].length + robot.connector_length
+            eta.append(1e3 * np.linalg.norm(pos[1] - pos[0] - rot[0] @ [0, 0, l2]))
+        ax.plot(ps[:33], eta, label=name)
+    ax.set_xlabel("proximal chamber 1 pressure (bar)")
+    ax.set_ylabel("|eta_2|: distal tip off the rigid extension (mm)")
+    ax.set_title("crosstalk: segment 2's unintended motion")
+    ax.legend()
+    fig.savefig(out / "crosstalk.png", dpi=100, bbox_inches="tight")
+    plt.close(fig)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(prog="softenvs", description=__doc__)
+    sub = ap.add_subparsers(dest="cmd", required=True)
+
+    def common(p, log=True):
+        if log:
+            p.add_argument("log")
+        p.add_argument("--env", default="SoftPneumatic2Seg-v0")
+        p.add_argument("--model", default=None, help="fitted model file (YAML)")
+
+    p = sub.add_parser("synth", help="synthesise a log with the seed-000 protocol")
+    common(p, log=False)
+    p.add_argument("--effects", default=None)
+    p.add_argument("--commands", type=int, default=500)
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--format", choices=["canonical", "korn-raw"], default="canonical")
+    p.add_argument("--out", required=True)
+    p.set_defaults(fn=cmd_synth)
+    p = sub.add_parser("replay", help="run a log's commands through the simulator")
+    common(p)
+    p.add_argument("--out", required=True)
+    p.set_defaults(fn=cmd_replay)
+    p = sub.add_parser("compare", help="error of the simulator against a log")
+    common(p)
+    p.add_argument("--json")
+    p.add_argument("--report")
+    p.set_defaults(fn=cmd_compare)
+    p = sub.add_parser("calibrate", help="fit the model (+ effects) and write a model file")
+    common(p)
+    p.add_argument("--effects", default="none", help="auto | none | e1,e2 | +e1")
+    p.add_argument("--train-fraction", type=float, default=0.8)
+    p.add_argument("--out", required=True)
+    p.add_argument("--json")
+    p.set_defaults(fn=cmd_calibrate)
+    p = sub.add_parser("diagnose", help="rank the effects the model misses")
+    common(p)
+    p.add_argument("--json", required=True)
+    p.add_argument("--report")
+    p.add_argument("--train-fraction", type=float, default=0.8)
+    p.set_defaults(fn=cmd_diagnose)
+    p = sub.add_parser("demo", help="the whole loop on a built-in log (or --log)")
+    p.add_argument("--log", default=None)
+    p.add_argument("--out", default="demo_out")
+    p.add_argument("--commands", type=int, default=200)
+    p.add_argument("--seed", type=int, default=0)
+    p.set_defaults(fn=cmd_demo)
+    return ap
+
+
+def main(argv=None) -> int:
+    """Entry point; returns the exit code (2 on bad input)."""
+    ap = build_parser()
+    try:
+        a = ap.parse_args(argv)
+    except SystemExit as e:
+        return int(e.code or 0)
+    try:
+        a.fn(a)
+    except (LogError, UsageError, FileNotFoundError) as exc:
+        print(f"softenvs: error: {exc}", file=sys.stderr)
+        return 2
+    except ValueError as exc:
+        print(f"softenvs: error: {str(exc).splitlines()[0]}", file=sys.stderr)
+        return 2
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,232 @@
+"""Diagnosis: which physical effect does the current model miss?
+
+1. Fit the current model (nominal if none) on the training commands.
+2. Check the data: finite values, regular timestamps, excitation of every chamber, and command
+   alignment (how many samples after a command change the measured motion peaks).
+3. Residual signatures of every candidate effect (shared/EFFECTS.md): the share of the residual
+   variance that a regressor built from the log's own commands and timing explains (loading vs.
+   unloading direction, the other segment's bending moment, decay within holds, elapsed time,
+   first sample after a change, magnitude nonlinearity, which chamber is active, the regulator
+   grid), plus residual autocorrelation and residual-input cross-correlation with 95 % bands.
+   These use the log alone, not our simulator's parameterisation.
+4. Add each candidate, fit its parameters, measure the held-out error.
+5. Rank by held-out error; the evidence sentence quotes the signature.
+"""
+
+from __future__ import annotations
+
+import multiprocessing as mp
+
+import numpy as np
+
+from .effects import REGISTRY
+from .fit import Calibrator, FitResult, rmse, start_from
+from .logs import Log
+
+SIGNATURE_TEXT = {
+    "hysteresis": "residual follows the direction the command was approached from "
+                  "(loading vs. unloading)",
+    "crosstalk": "each tip's residual correlates with the other segment's bending command",
+    "creep": "residual decays within each hold, scaled by the size of the last step",
+    "drift": "residual trends with elapsed time rather than with the command",
+    "delay": "residual is concentrated on the first sample after a change and looks like the "
+             "previous command's response",
+    "stiffening": "residual grows nonlinearly with command magnitude, the same in every direction",
+    "asymmetry": "residual depends on which chamber is active",
+    "payload": "residual along gravity that scales with the lever arm at the distal tip",
+    "quantization": "residual is periodic in the command with a regulator quantum / dead band",
+}
+
+
+def candidates_for(robot) -> list[str]:
+    return [n for n, c in REGISTRY.items() if robot.kind in c.robots
+            and (n != "crosstalk" or robot.n_segments > 1)]
+
+
+def moments(u: np.ndarray, robot) -> np.ndarray:
+    """Per-segment 2D bending command sum_j p_j d_j (N, n_seg, 2), bar."""
+    return np.stack([u[:, 3 * s:3 * s + 3] @ robot.chamber_directions(s)
+                     for s in range(robot.n_segments)], axis=1)
+
+
+def _features(log: Log, robot) -> dict[str, np.ndarray]:
+    u = log.u
+    N = len(log)
+    m = moments(u, robot).reshape(N, -1)
+    idx = log.command_index()
+    since = log.samples_since_change()
+    starts = np.r_[0, np.nonzero(np.diff(idx))[0] + 1]
+    prev = np.zeros_like(u)
+    for a, b in zip(starts[1:], np.r_[starts[2:], N]):
+        prev[a:b] = u[a - 1]
+    m_prev = moments(prev, robot).reshape(N, -1)
+    step = m - m_prev
+    dirn = step / np.maximum(np.linalg.norm(step, axis=1, keepdims=True), 1e-9)
+    dt = np.median(np.diff(log.t)) if N > 1 else 0.5
+    F = {
+        "hysteresis": dirn,
+        "creep": np.column_stack([step * np.exp(-since * dt / tau)[:, None]
+                                  for tau in (0.3, 1.0, 3.0)]),
+        "drift": np.column_stack([log.t, log.t[:, None] * m]),
+        "delay": step * (since == 0)[:, None],
+        "stiffening": m * np.abs(u).reshape(N, robot.n_segments, 3).sum(axis=2).repeat(2, 1),
+        "asymmetry": u,
+        "payload": np.column_stack([m, np.abs(m)]),
+        "quantization": np.column_stack(
+            [f(2 * np.pi * u / q) for q in (0.05, 0.1, 0.2) for f in (np.sin, np.cos)]
+            + [((u > 0) & (u < 0.15)).astype(float)]),
+    }
+    if robot.n_segments > 1:
+        F["crosstalk"] = m  # each tip regressed on both segments' commands, own one removed below
+    return F
+
+
+def _explained(res: np.ndarray, X: np.ndarray, base: np.ndarray | None = None) -> float:
+    """Share of residual variance explained by X beyond the regressors in base (LS, intercept)."""
+    def fitted_ss(A):
+        A = np.column_stack([np.ones(len(res)), A])
+        coef, *_ = np.linalg.lstsq(A, res, rcond=None)
+        r = res - A @ coef
+        return float(np.sum(r**2))
+    tot = float(np.sum((res - res.mean(axis=0))**2))
+    if tot <= 0:
+        return 0.0
+    b = fitted_ss(base) if base is not None else tot
+    x = fitted_ss(X if base is None else np.column_stack([base, X]))
+    return max(0.0, (b - x) / tot)
+
+
+def signatures(log: Log, robot, residual: np.ndarray, mask: np.ndarray) -> dict[str, float]:
+    """Residual variance share explained by each candidate's regressor (training samples)."""
+    F = _features(log, robot)
+    res = residual[mask].reshape(int(mask.sum()), -1)
+    m_own = moments(log.u, robot).reshape(len(log), -1)[mask]
+    out = {}
+    for name, X in F.items():
+        X = X[mask]
+        if name == "crosstalk":
+            # beyond what a linear gain on the own commands explains
+            out[name] = _explained(res, X, base=None) - _explained(res, m_own, None) \
+                if robot.n_segments > 1 else 0.0
+            out[name] = max(out[name], 0.0)
+        elif name in ("asymmetry", "stiffening", "payload"):
+            out[name] = _explained(res, X, base=m_own)
+        else:
+            out[name] = _explained(res, X)
+    return out
+
+
+def correlations(residual: np.ndarray, log: Log, max_lag: int = 20) -> dict:
+    """Residual autocorrelation and residual / command-change cross-correlation, 95 % band."""
+    r = np.linalg.norm(residual, axis=-1).mean(axis=1)
+    r = r - r.mean()
+    du = np.r_[0.0, np.linalg.norm(np.diff(log.u, axis=0), axis=1)]
+    du = du - du.mean()
+    n = len(r)
+    den = np.sqrt(np.sum(r**2) * np.sum(du**2)) or 1.0
+    ac = [float(np.sum(r[:n - k] * r[k:]) / (np.sum(r**2) or 1.0)) for k in range(max_lag + 1)]
+    xc = [float(np.sum(du[:n - k] * r[k:]) / den) for k in range(max_lag + 1)]
+    return {"lags": list(range(max_lag + 1)), "autocorrelation": ac, "cross_correlation": xc,
+            "band95": float(1.96 / np.sqrt(n))}
+
+
+def noise_floor_mm(log: Log) -> float:
+    """3D RMS noise (mm) from sample-to-sample differences late in each hold."""
+    since = log.samples_since_change()
+    P = log.positions()
+    k = np.nonzero(since[1:] >= 3)[0] + 1
+    k = k[since[k - 1] >= 2]
+    if len(k) < 5:
+        return float("nan")
+    d = P[k] - P[k - 1]
+    return float(np.sqrt(np.mean(np.sum(d**2, axis=-1)) / 2))
+
+
+def data_checks(log: Log, robot) -> dict:
+    dt = np.diff(log.t)
+    u = log.u
+    active = (u > 0.05).mean(axis=0)
+    P = log.positions()
+    speed = np.r_[0, np.linalg.norm(np.diff(P, axis=0), axis=-1).mean(axis=1)]
+    since = log.samples_since_change()
+    prof = [float(speed[since == s].mean()) for s in range(min(6, since.max() + 1))
+            if np.any(since == s)]
+    return {
+        "finite": bool(np.all(np.isfinite(P)) and np.all(np.isfinite(u))),
+        "samples": len(log), "commands": int(log.command_index().max() + 1),
+        "dt_median_s": float(np.median(dt)), "dt_jitter_s": float(np.std(dt)),
+        "chamber_activity": active.round(3).tolist(),
+        "unexcited_chambers": [int(i + 1) for i in np.nonzero(active < 0.02)[0]],
+        "motion_by_samples_since_change_mm": prof,
+        "motion_peak_lag_samples": int(np.argmax(prof)) if prof else 0,
+    }
+
+
+def _fit_candidate(args):
+    log, env, robot, base_kw, name, train_fraction = args
+    eff = dict(base_kw["effects"])
+    eff[name] = {}
+    cal = Calibrator(log, env, robot, eff, start_nominal=base_kw["start_nominal"],
+                     train_fraction=train_fraction, freeze_nominal=False, max_nfev=80,
+                     fixed={n: v for n, v in base_kw["effects"].items()})
+    r = cal.fit()
+    return name, r
+
+
+def diagnose(log: Log, env: str, robot, model_effects: dict | None = None,
+             start_nominal: dict | None = None, train_fraction: float = 0.8,
+             processes: int = 2, progress=None, log_name: str = "") -> tuple[dict, dict]:
+    """Returns (the JSON document, extras for the report: fits and correlations)."""
+    base = Calibrator(log, env, robot, model_effects or {}, start_nominal=start_nominal,
+                      train_fraction=train_fraction).fit()
+    if progress:
+        progress("baseline fitted")
+    res = base.residual(log)
+    sig = signatures(log, robot, res, base.train)
+    cands = [n for n in candidates_for(robot) if n not in (model_effects or {})]
+    base_kw = start_from(base)
+    jobs = [(log, env, robot, base_kw, n, train_fraction) for n in cands]
+    if processes > 1 and len(jobs) > 1:
+        ctx = mp.get_context("fork")
+        with ctx.Pool(processes) as pool:
+            fits = dict(pool.imap_unordered(_fit_candidate, jobs))
+    else:
+        fits = dict(map(_fit_candidate, jobs))
+    if progress:
+        progress("candidates fitted")
+    floor = noise_floor_mm(log)
+    b = base.heldout_rmse_mm
+    ranking = []
+    for n in cands:
+        f = fits[n]
+        imp = 1.0 - f.heldout_rmse_mm / b if b > 0 else 0.0
+        ranking.append({"effect": n, "heldout_rmse_mm": round(f.heldout_rmse_mm, 4),
+                        "improvement": round(imp, 4),
+                        "evidence": f"{SIGNATURE_TEXT[n]}: this signature explains "
+                                    f"{100 * sig.get(n, 0):.0f} % of the baseline residual "
+                                    f"variance; adding it moves held-out error {b:.3f} -> "
+                                    f"{f.heldout_rmse_mm:.3f} mm."})
+    ranking.sort(key=lambda r: r["heldout_rmse_mm"])
+    considered = []
+    for pos, r in enumerate(ranking):
+        n = r["effect"]
+        if pos == 0 and r["improvement"] > 0.05:
+            why = "ranked first: largest fall of held-out error"
+        elif r["improvement"] <= 0.02:
+            why = "ranked low: adding it does not lower held-out error (>2 %)"
+        else:
+            why = f"ranked {pos + 1}: lowers held-out error by {100 * r['improvement']:.0f} %"
+        considered.append({"effect": n, "rank": pos + 1, "signature_share": round(sig.get(n, 0), 4),
+                           "why": why})
+    for n in (model_effects or {}):
+        considered.append({"effect": n, "rank": None, "why": "already in the model"})
+    doc = {"env": env, "log": log_name, "baseline": {"heldout_rmse_mm": round(b, 4)},
+           "noise_floor_mm": round(floor, 4), "ranking": ranking, "considered": considered}
+    extras = {"base": base, "fits": fits, "signatures": sig,
+              "correlations": correlations(res[base.train], log.subset(base.train)),
+              "checks": data_checks(log, robot)}
+    return doc, extras
+
+
+__all__ = ["diagnose", "signatures", "noise_floor_mm", "data_checks", "candidates_for",
+           "FitResult", "rmse"]

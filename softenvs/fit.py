@@ -1,0 +1,314 @@
+"""Calibration: fit the nominal model plus chosen effects to a log, report held-out error.
+
+Parameters. The nominal model's physical parameters (per-segment bending stiffness EI and chamber
+gain as factors on the RobotSpec values, the distal segments' chamber angle, the mounting roll
+that sets gravity's direction about the axis) are ``mujoco.sysid.Parameter`` objects whose
+modifiers edit the MjSpec through the RobotSpec. Effect parameters live outside MjModel (states of
+the signal path: plays, relaxation, delay), so they are plain bounded parameters of our own.
+
+Solver. ``mujoco.sysid``'s rollout residuals assume a time-stepped trajectory from a known
+initial state; our quasi-static replay carries effect states that MjModel does not hold, so the
+residual is our own: replay the whole log, drop held-out samples, and compare. The rigid mounting
+transform between the base EM sensor and the robot is solved in closed form inside every residual
+evaluation (Kabsch / variable projection), which removes six parameters from the search. The
+search is scipy's ``least_squares`` (trust-region reflective, bounds); non-smooth parameters
+(delay, regulator step and dead band) are chosen on a grid first. Confidence intervals come from
+``mujoco.sysid.calculate_intervals`` on the Jacobian at the optimum; a parameter with no
+sensitivity (infinite interval) or at a bound is flagged as not identified by this log.
+
+Split. Held-out samples are the last ``1 - train_fraction`` of the *commands* (contiguous), with
+every sample of a held-out command excluded from fitting (the state still runs through them).
+"""
+
+from __future__ import annotations
+
+import itertools
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.optimize import least_squares
+
+from .effects import REGISTRY, Effect
+from .logs import Log
+from .replay import replay
+from .robots.pneumatic import spec as pspec
+from .sim.simulator import Measurement, Simulator
+
+# non-smooth parameters searched on a grid before the smooth ones are fitted
+GRIDS = {
+    ("delay", "delay_s"): [0.0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.75, 1.0],
+    ("quantization", "step_bar"): [0.02, 0.05, 0.1, 0.2],
+    ("quantization", "deadband_bar"): [0.0, 0.03, 0.05, 0.08, 0.12, 0.16],
+}
+
+
+@dataclass
+class NominalParam:
+    name: str
+    unit: str
+    lo: float
+    hi: float
+    doc: str
+
+
+def nominal_params(robot) -> list[NominalParam]:
+    out = []
+    for i in range(robot.n_segments):
+        out.append(NominalParam(f"EI_scale_{i + 1}", "1", 0.2, 5.0,
+                                f"segment {i + 1} bending stiffness / RobotSpec EI"))
+        out.append(NominalParam(f"gain_scale_{i + 1}", "1", 0.2, 5.0,
+                                f"segment {i + 1} chamber area / RobotSpec area"))
+    for i in range(1, robot.n_segments):
+        out.append(NominalParam(f"chamber_angle_{i + 1}", "rad", -np.pi, np.pi,
+                                f"segment {i + 1} chamber-1 angle relative to segment 1"))
+    out.append(NominalParam("mount_roll", "rad", -np.pi, np.pi,
+                            "rotation of the robot about its axis (gravity direction)"))
+    return out
+
+
+def apply_nominal(robot, values: dict) -> "pspec.RobotSpec":
+    r = robot
+    for i, seg in enumerate(robot.segments):
+        r = r.replace_segment(i, EI=seg.EI * values.get(f"EI_scale_{i + 1}", 1.0),
+                              chamber_area=seg.chamber_area * values.get(f"gain_scale_{i + 1}", 1.0))
+        if i > 0:
+            r = r.replace_segment(i, chamber_angle0=seg.chamber_angle0
+                                  + values.get(f"chamber_angle_{i + 1}", 0.0))
+    return r.replace(mount_roll=robot.mount_roll + values.get("mount_roll", 0.0))
+
+
+def kabsch(sim: np.ndarray, meas: np.ndarray):
+    """Rigid (R, t) minimising sum ||R sim + t - meas||^2 over (M, 3) point sets."""
+    cs, cm = sim.mean(axis=0), meas.mean(axis=0)
+    H = (sim - cs).T @ (meas - cm)
+    U, _, Vt = np.linalg.svd(H)
+    d = np.sign(np.linalg.det(Vt.T @ U.T))
+    R = Vt.T @ np.diag([1, 1, d]) @ U.T
+    return R, cm - R @ cs
+
+
+def _rotvec(R: np.ndarray) -> np.ndarray:
+    ang = np.arccos(np.clip((np.trace(R) - 1) / 2, -1, 1))
+    if ang < 1e-12:
+        return np.zeros(3)
+    w = np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])
+    return ang * w / (2 * np.sin(ang))
+
+
+def split_mask(log: Log, train_fraction: float = 0.8) -> np.ndarray:
+    """True for training samples: all samples of the first train_fraction of the commands."""
+    if not 0.1 <= train_fraction < 1.0:
+        raise ValueError("train_fraction must be in [0.1, 1)")
+    idx = log.command_index()
+    n_cmd = idx.max() + 1
+    return idx < int(round(train_fraction * n_cmd))
+
+
+def rmse(err: np.ndarray) -> float:
+    """RMS of the 3D position error norm (mm) over every sample and tracked point."""
+    return float(np.sqrt(np.mean(np.sum(err**2, axis=-1))))
+
+
+@dataclass
+class FitResult:
+    env: str
+    robot: "pspec.RobotSpec"
+    measurement: Measurement
+    effects: list[Effect]
+    nominal: dict
+    train_rmse_mm: float
+    heldout_rmse_mm: float
+    per_sensor_heldout_rmse_mm: dict
+    params: dict
+    sim_pos: np.ndarray  # (N, n_tips, 3) mm, measurement frame
+    train: np.ndarray
+    n_evals: int
+    flags: list = field(default_factory=list)
+
+    def residual(self, log: Log) -> np.ndarray:
+        return self.sim_pos - log.positions()
+
+    def simulator(self) -> Simulator:
+        return Simulator(self.robot, self.effects, self.measurement)
+
+
+class Calibrator:
+    """Fit ``effects`` (names) on top of a starting model to a log."""
+
+    def __init__(self, log: Log, env: str, robot, effects: dict[str, dict] | None = None,
+                 start_nominal: dict | None = None, train_fraction: float = 0.8,
+                 fixed: dict[str, dict] | None = None, max_nfev: int = 200,
+                 freeze_nominal: bool = False):
+        self.log, self.env, self.robot0 = log, env, robot
+        self.meas = log.positions()
+        self.train = split_mask(log, train_fraction)
+        self.effects_start = {n: dict(p) for n, p in (effects or {}).items()}
+        self.fixed = fixed or {}
+        self.nominal_defs = nominal_params(robot)
+        self.nominal0 = {p.name: (start_nominal or {}).get(
+            p.name, 0.0 if p.unit == "rad" else 1.0) for p in self.nominal_defs}
+        self.max_nfev = max_nfev
+        self.freeze_nominal = freeze_nominal  # fit only effect parameters (diagnosis ranking)
+        self.n_evals = 0
+        for n in self.effects_start:
+            if n not in REGISTRY:
+                raise ValueError(f"unknown effect {n!r}; known: {sorted(REGISTRY)}")
+
+    # ---- parameter vector: nominal, then the smooth effect params
+    def _layout(self):
+        lay = [] if self.freeze_nominal else [("nominal", p.name, None, p.lo, p.hi)
+                                              for p in self.nominal_defs]
+        for name in self.effects_start:
+            cls = REGISTRY[name]
+            proto = cls(self.robot0)
+            for p in cls.params:
+                if not p.fit or (name, p.name) in GRIDS or p.name in self.fixed.get(name, {}):
+                    continue
+                for j in range(proto.values[p.name].size):
+                    lay.append((name, p.name, j if proto.values[p.name].ndim else None, p.lo, p.hi))
+        return lay
+
+    def _effect_values(self, name, grid_choice):
+        cls = REGISTRY[name]
+        proto = cls(self.robot0)
+        vals = {}
+        for p in cls.params:
+            start = p.fit_start if p.fit_start is not None else p.default
+            v = self.effects_start[name].get(p.name, start)
+            vals[p.name] = p.array(v, proto.values[p.name].shape).copy()
+        vals.update(self.fixed.get(name, {}))
+        for (n, pn), v in grid_choice.items():
+            if n == name:
+                vals[pn] = v
+        return vals
+
+    def build(self, x, grid_choice):
+        lay = self._layout()
+        nominal = dict(self.nominal0)
+        evals = {n: self._effect_values(n, grid_choice) for n in self.effects_start}
+        for (owner, pn, j, _, _), v in zip(lay, x):
+            if owner == "nominal":
+                nominal[pn] = float(v)
+            elif j is None:
+                evals[owner][pn] = float(v)
+            else:
+                evals[owner][pn] = np.array(evals[owner][pn], float)
+                evals[owner][pn][j] = v
+        robot = apply_nominal(self.robot0, nominal)
+        effects = [REGISTRY[n](robot, **v) for n, v in evals.items()]
+        return robot, effects, nominal
+
+    def simulate(self, x, grid_choice):
+        robot, effects, _ = self.build(x, grid_choice)
+        self.n_evals += 1
+        return replay(Simulator(robot, effects), self.log.t, self.log.u)
+
+    def _residual(self, x, grid_choice):
+        try:
+            s = self.simulate(x, grid_choice)
+        except (RuntimeError, ValueError):
+            return np.full(int(self.train.sum()) * self.meas.shape[1] * 3, 1e3)
+        st, mt = s[self.train].reshape(-1, 3), self.meas[self.train].reshape(-1, 3)
+        R, t = kabsch(st, mt)
+        return ((st @ R.T + t) - mt).ravel()
+
+    def x0(self):
+        lay = self._layout()
+        x = []
+        for owner, pn, j, lo, hi in lay:
+            if owner == "nominal":
+                v = self.nominal0[pn]
+            else:
+                v = np.atleast_1d(self._effect_values(owner, {})[pn])[0 if j is None else j]
+            x.append(float(np.clip(v, lo + 1e-9 * (hi - lo), hi - 1e-9 * (hi - lo))))
+        return np.array(x)
+
+    def _grid_options(self):
+        keys = [(n, p) for (n, p) in GRIDS if n in self.effects_start
+                and p not in self.fixed.get(n, {})]
+        combos = list(itertools.product(*[GRIDS[k] for k in keys]))
+        return keys, combos
+
+    def fit(self, progress=None) -> FitResult:
+        x0 = self.x0()
+        lay = self._layout()
+        lo = np.array([l[3] for l in lay])
+        hi = np.array([l[4] for l in lay])
+        keys, combos = self._grid_options()
+        best = None
+        for combo in combos:  # non-smooth parameters: grid at the starting smooth values
+            gc = dict(zip(keys, combo))
+            c = float(np.sum(self._residual(x0, gc) ** 2))
+            if best is None or c < best[0]:
+                best = (c, gc)
+        grid_choice = best[1] if best else {}
+        if len(x0):
+            scale = np.where(np.isfinite(hi - lo), (hi - lo) / 10, 1.0)
+            res = least_squares(self._residual, x0, bounds=(lo, hi), args=(grid_choice,),
+                                x_scale=scale, diff_step=1e-3, max_nfev=self.max_nfev,
+                                xtol=1e-6, ftol=1e-7, method="trf")
+        else:
+            from scipy.optimize import OptimizeResult
+
+            r0 = self._residual(x0, grid_choice)
+            res = OptimizeResult(x=x0, fun=r0, jac=np.zeros((len(r0), 0)))
+        return self._result(res, grid_choice, lay, lo, hi)
+
+    def _result(self, res, grid_choice, lay, lo, hi) -> FitResult:
+        from mujoco.sysid import calculate_intervals
+
+        x = res.x
+        robot, effects, nominal = self.build(x, grid_choice)
+        s = replay(Simulator(robot, effects), self.log.t, self.log.u)
+        st, mt = s[self.train].reshape(-1, 3), self.meas[self.train].reshape(-1, 3)
+        R, t = kabsch(st, mt)
+        sim_pos = s @ R.T + t
+        err = sim_pos - self.meas
+        noise = rmse(err[self.train]) / np.sqrt(3)
+        measurement = Measurement(t * 1e-3, _rotvec(R), float(noise) * 1e-3)
+        held = ~self.train
+        per = {}
+        from .replay import ROLES
+
+        for i, role in enumerate(ROLES[s.shape[1]]):
+            per[role] = rmse(err[held][:, i]) if held.any() else float("nan")
+        try:
+            _, ci = calculate_intervals([res.fun], res.jac)
+        except Exception:  # singular information: every interval unknown
+            ci = np.full(len(x), np.inf)
+        params, flags = {}, []
+        for (owner, pn, j, l, h), v, c in zip(lay, x, ci):
+            key = pn if owner == "nominal" else f"{owner}.{pn}" + ("" if j is None else f"[{j}]")
+            unit = ("1" if owner == "nominal" and "scale" in pn else
+                    "rad" if owner == "nominal" else
+                    next(p.unit for p in REGISTRY[owner].params if p.name == pn))
+            at_bound = bool(min(v - l, h - v) < 1e-4 * (h - l))
+            ident = bool(np.isfinite(c)) and not at_bound
+            params[key] = {"value": float(v), "unit": unit,
+                           "ci95": [float(v - c), float(v + c)] if np.isfinite(c) else None,
+                           "identified": ident}
+            if not ident:
+                flags.append(f"{key}: " + ("at a bound" if at_bound else "no sensitivity in this log"))
+        for (owner, pn), v in grid_choice.items():
+            params[f"{owner}.{pn}"] = {"value": float(v), "unit": next(
+                p.unit for p in REGISTRY[owner].params if p.name == pn), "ci95": None,
+                "identified": True, "grid": GRIDS[(owner, pn)]}
+        for i, r in enumerate(["x", "y", "z"]):
+            params[f"mount_translation_{r}"] = {"value": float(t[i]), "unit": "mm", "ci95": None,
+                                                "identified": True}
+        return FitResult(self.env, robot, measurement, effects, nominal,
+                         rmse(err[self.train]), rmse(err[held]) if held.any() else float("nan"),
+                         per, params, sim_pos, self.train, self.n_evals, flags)
+
+
+def fit_model(log: Log, env: str, robot, effects: dict[str, dict] | None = None, **kw) -> FitResult:
+    return Calibrator(log, env, robot, effects, **kw).fit()
+
+
+def start_from(result: FitResult) -> dict:
+    """Keyword arguments that start a new calibration at a previous result."""
+    return {"start_nominal": dict(result.nominal),
+            "effects": {e.name: e.to_dict() for e in result.effects}}
+
+
+__all__ = ["Calibrator", "FitResult", "fit_model", "split_mask", "rmse", "kabsch", "start_from"]

@@ -1,0 +1,258 @@
+"""Measurement logs: one canonical table plus a JSON sidecar, and importers for raw formats.
+
+Canonical log (``LOG.csv`` + ``LOG.json``):
+
+- CSV columns: ``t_s`` (time since the first sample, s), ``u1..uN`` (commanded pressures, bar,
+  sent at ``t_s``), and ``<role>_x_mm, <role>_y_mm, <role>_z_mm`` for every tracked point, in the
+  base sensor's frame (mm). Roles for the flagship: ``proximal_tip``, ``distal_tip``.
+- A row's measurement is read at ``t_s``; a command in the same row is sent at that instant (with
+  no delay a measurement sees it at once; real rigs show the delay effect).
+- Sidecar: ``{"format": "softenvs-log/1", "env": ..., "units": {...}, "roles": [...],
+  "source": ..., "base_sensor": ..., "notes": ...}``.
+
+Everything downstream (replay, compare, calibrate, diagnose, agents) reads only this form.
+``load_log`` detects the raw EM format of data/korn2026 (``time, p1..p6, ks, 0A_*, 0B_*, 0C_*``)
+by its header and imports it; errors name the file, row and column in one line.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+FORMAT = "softenvs-log/1"
+
+
+class LogError(ValueError):
+    """A log that cannot be read; the message names file, row and column."""
+
+
+@dataclass
+class Log:
+    t: np.ndarray  # (N,) s
+    u: np.ndarray  # (N, nu) bar
+    pos: dict[str, np.ndarray]  # role -> (N, 3) mm, base sensor frame
+    meta: dict = field(default_factory=dict)
+
+    @property
+    def roles(self) -> list[str]:
+        return list(self.pos)
+
+    def __len__(self) -> int:
+        return len(self.t)
+
+    def positions(self) -> np.ndarray:
+        """(N, n_roles, 3) mm in role order."""
+        return np.stack([self.pos[r] for r in self.roles], axis=1)
+
+    def command_index(self) -> np.ndarray:
+        """Index of the command block each sample belongs to (increments when u changes)."""
+        ch = np.r_[True, np.any(np.abs(np.diff(self.u, axis=0)) > 1e-9, axis=1)]
+        return np.cumsum(ch) - 1
+
+    def samples_since_change(self) -> np.ndarray:
+        idx = self.command_index()
+        out = np.zeros(len(idx), int)
+        for k in range(1, len(idx)):
+            out[k] = 0 if idx[k] != idx[k - 1] else out[k - 1] + 1
+        return out
+
+    def save(self, path) -> Path:
+        path = Path(path)
+        if path.suffix != ".csv":
+            path = path.with_suffix(".csv")
+        path.parent.mkdir(parents=True, exist_ok=True)
+        nu = self.u.shape[1]
+        header = ["t_s"] + [f"u{i + 1}" for i in range(nu)]
+        for r in self.roles:
+            header += [f"{r}_{a}_mm" for a in "xyz"]
+        rows = np.column_stack([self.t, self.u] + [self.pos[r] for r in self.roles])
+        with path.open("w", newline="") as f:
+            w = csv.writer(f)
+            w.writerow(header)
+            for row in rows:
+                w.writerow([f"{v:.6f}" for v in row])
+        meta = {"format": FORMAT, "units": {"t_s": "s", "u": "bar", "positions": "mm"},
+                "roles": self.roles, **{k: v for k, v in self.meta.items() if k != "roles"}}
+        path.with_suffix(".json").write_text(json.dumps(meta, indent=2))
+        return path
+
+    def subset(self, mask) -> "Log":
+        return Log(self.t[mask], self.u[mask], {r: p[mask] for r, p in self.pos.items()},
+                   dict(self.meta))
+
+
+def _read_table(path: Path) -> tuple[list[str], np.ndarray]:
+    try:
+        text = path.read_text()
+    except OSError as exc:
+        raise LogError(f"{path}: cannot read ({exc.strerror})") from None
+    lines = [ln for ln in text.splitlines() if ln.strip()]
+    if not lines:
+        raise LogError(f"{path}: empty file")
+    header = [h.strip() for h in lines[0].split(",")]
+    if len(lines) < 2:
+        raise LogError(f"{path}: no data rows after the header")
+    data = np.empty((len(lines) - 1, len(header)))
+    for i, ln in enumerate(lines[1:], start=2):
+        cells = ln.split(",")
+        if len(cells) != len(header):
+            raise LogError(f"{path}: row {i}: {len(cells)} cells, header has {len(header)}")
+        for j, c in enumerate(cells):
+            try:
+                v = float(c)
+            except ValueError:
+                raise LogError(f"{path}: row {i}, column {header[j]!r}: not a number: "
+                               f"{c.strip()!r}") from None
+            if not math.isfinite(v):
+                raise LogError(f"{path}: row {i}, column {header[j]!r}: {c.strip()} is not finite")
+            data[i - 2, j] = v
+    return header, data
+
+
+def _need(path, header, cols):
+    missing = [c for c in cols if c not in header]
+    if missing:
+        raise LogError(f"{path}: missing column(s) {', '.join(missing)}")
+
+
+def _check_time(path, header, t, col):
+    bad = np.nonzero(np.diff(t) <= 0)[0]
+    if bad.size:
+        k = int(bad[0])
+        raise LogError(f"{path}: row {k + 3}, column {col!r}: time does not increase "
+                       f"({t[k + 1]} after {t[k]})")
+
+
+def _check_pressure(path, header, data, cols, p_max):
+    for c in cols:
+        j = header.index(c)
+        bad = np.nonzero((data[:, j] < -1e-6) | (data[:, j] > p_max + 1e-6))[0]
+        if bad.size:
+            k = int(bad[0])
+            raise LogError(f"{path}: row {k + 2}, column {c!r}: pressure {data[k, j]} bar outside "
+                           f"[0, {p_max}]")
+
+
+def _quat_to_mat_scalar_last(q: np.ndarray) -> np.ndarray:
+    x, y, z, w = q / np.linalg.norm(q)
+    return np.array([
+        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+    ])
+
+
+KORN_SENSOR_FIELDS = ["pos_x", "pos_y", "pos_z", "orient_x", "orient_y", "orient_z", "orient_w"]
+
+
+def is_korn_raw(header: list[str]) -> bool:
+    return "time" in header and "p1" in header and any(h.endswith("_pos_x") for h in header)
+
+
+def import_korn_raw(path, header, data, p_max: float = 1.8) -> Log:
+    """Raw EM logs of the flagship (data/korn2026): roles from the data, not the letters.
+
+    The sensor that barely moves is the base; of the others the nearer (mean distance) is the
+    proximal tip and the farther the distal tip. Positions become mm in the base sensor's mean
+    frame (its quaternion is scalar-last); the remaining mounting transform is fitted later.
+    """
+    path = Path(path)
+    pcols = sorted((h for h in header if h[:1] == "p" and h[1:].isdigit()), key=lambda h: int(h[1:]))
+    _need(path, header, ["time"] + pcols)
+    sensors = sorted({h[:-len("_pos_x")] for h in header if h.endswith("_pos_x")})
+    for s in sensors:
+        _need(path, header, [f"{s}_{f}" for f in KORN_SENSOR_FIELDS])
+    if len(sensors) < 2:
+        raise LogError(f"{path}: needs a base sensor and at least one tip sensor, found {sensors}")
+    t = data[:, header.index("time")]
+    _check_time(path, header, t, "time")
+    _check_pressure(path, header, data, pcols, p_max)
+    P = {s: data[:, [header.index(f"{s}_pos_{a}") for a in "xyz"]] for s in sensors}
+    motion = {s: float(np.linalg.norm(P[s].std(axis=0))) for s in sensors}
+    base = min(motion, key=motion.get)
+    tips = [s for s in sensors if s != base]
+    for s in tips:
+        if motion[s] < 0.05:
+            raise LogError(f"{path}: column {s + '_pos_x'!r}: sensor {s} never moves "
+                           f"(std {motion[s]:.3f} mm); a tip sensor must follow the robot")
+    if motion[base] > 1.0:
+        raise LogError(f"{path}: column {base + '_pos_x'!r}: no static base sensor (the stillest, "
+                       f"{base}, moves {motion[base]:.2f} mm)")
+    qb = data[:, [header.index(f"{base}_orient_{a}") for a in "xyzw"]]
+    qm = qb.mean(axis=0)
+    Rb = _quat_to_mat_scalar_last(qm)
+    pb = P[base].mean(axis=0)
+    dist = {s: float(np.linalg.norm(P[s] - pb, axis=1).mean()) for s in tips}
+    order = sorted(tips, key=dist.get)
+    roles = (["distal_tip"] if len(order) == 1 else
+             ["proximal_tip", "distal_tip"] if len(order) == 2 else
+             [f"tip{i + 1}" for i in range(len(order))])
+    pos = {r: (P[s] - pb) @ Rb for r, s in zip(roles, order)}
+    u = data[:, [header.index(c) for c in pcols]]
+    meta = {"env": "SoftPneumatic2Seg-v0" if len(pcols) == 6 else "SoftPneumatic1Seg-v0",
+            "source": str(path), "source_format": "korn-raw",
+            "sensor_roles": {"base": base, **{r: s for r, s in zip(roles, order)}},
+            "base_sensor_motion_mm": motion[base], "t0_unix_s": float(t[0])}
+    return Log(t - t[0], u, pos, meta)
+
+
+def load_log(path, p_max: float = 1.8) -> Log:
+    """Read a canonical log or a raw korn2026 EM log (detected by its header)."""
+    path = Path(path)
+    if not path.exists():
+        raise LogError(f"{path}: no such file")
+    header, data = _read_table(path)
+    if is_korn_raw(header):
+        return import_korn_raw(path, header, data, p_max)
+    _need(path, header, ["t_s"])
+    ucols = [h for h in header if h[:1] == "u" and h[1:].isdigit()]
+    if not ucols:
+        raise LogError(f"{path}: missing command columns u1..uN")
+    roles = [h[:-len("_x_mm")] for h in header if h.endswith("_x_mm")]
+    if not roles:
+        raise LogError(f"{path}: missing measured columns <role>_x_mm/_y_mm/_z_mm")
+    for r in roles:
+        _need(path, header, [f"{r}_{a}_mm" for a in "xyz"])
+    t = data[:, header.index("t_s")]
+    _check_time(path, header, t, "t_s")
+    _check_pressure(path, header, data, ucols, p_max)
+    meta = {}
+    side = path.with_suffix(".json")
+    if side.exists():
+        try:
+            meta = json.loads(side.read_text())
+        except json.JSONDecodeError as exc:
+            raise LogError(f"{side}: invalid JSON sidecar ({exc.msg}, line {exc.lineno})") from None
+    pos = {r: data[:, [header.index(f"{r}_{a}_mm") for a in "xyz"]] for r in roles}
+    for r in roles:
+        if np.linalg.norm(pos[r].std(axis=0)) < 1e-4:
+            raise LogError(f"{path}: column {r + '_x_mm'!r}: tracked point {r} never moves")
+    return Log(t, data[:, [header.index(c) for c in ucols]], pos, meta)
+
+
+def save_korn_raw(log: Log, path, base_offset_mm=(-6.0, -49.4, -217.9)) -> Path:
+    """Write a log in the raw korn2026 EM format (letters shuffled as in the real files)."""
+    path = Path(path)
+    letters = {"distal_tip": "0A", "base": "0B", "proximal_tip": "0C"}
+    header = ["time"] + [f"p{i + 1}" for i in range(log.u.shape[1])] + ["ks"]
+    sensors = ["0A", "0B", "0C"]
+    for s in sensors:
+        header += [f"{s}_{f}" for f in KORN_SENSOR_FIELDS]
+    off = np.asarray(base_offset_mm, float)
+    with path.open("w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(header)
+        for k in range(len(log)):
+            row = [1.7626e9 + log.t[k]] + list(log.u[k]) + [1.0]
+            for s in sensors:
+                role = {v: r for r, v in letters.items()}[s]
+                p = off if role == "base" else off + log.pos[role][k]
+                row += list(p) + [0.0, 0.0, 0.0, 1.0]
+            w.writerow([repr(float(v)) for v in row])
+    return path

@@ -1,0 +1,41 @@
+"""Fixtures for the hardware-bridge tests: real drivers against pty emulators (POSIX only)."""
+
+from __future__ import annotations
+
+import sys
+
+import pytest
+
+if sys.platform == "win32":  # the emulators need pseudo-terminals
+    pytest.skip("hardware-bridge tests need POSIX pseudo-terminals", allow_module_level=True)
+
+from hw_bridge.emulators import RegulatorEmulator  # noqa: E402
+from hw_bridge.regulator import RegulatorDriver  # noqa: E402
+from hw_bridge.safety import Limits  # noqa: E402
+from .hw_helpers import FAST_TIMEOUT_S  # noqa: E402
+
+
+@pytest.fixture
+def limits6() -> Limits:
+    """The seed 000 rig: six channels, 0-1.6 bar."""
+    return Limits.uniform(6, 0.0, 1.6, name="test6")
+
+
+@pytest.fixture
+def emulator():
+    """A six-channel regulator emulator (0-1800 mbar, tau 0.1 s, watchdog 1 s), stopped afterwards."""
+    emu = RegulatorEmulator(n_channels=6, max_mbar=1800, tau_s=0.1, watchdog_ms=1000).start()
+    yield emu
+    emu.stop()
+
+
+@pytest.fixture
+def driver(emulator, limits6):
+    """A driver on ``emulator`` with the fault tests' short timeout and the host watchdog off."""
+    drv = RegulatorDriver(emulator.port, limits6, timeout_s=FAST_TIMEOUT_S, watchdog_s=None, retries=2)
+    yield drv
+    if not drv.closed:
+        try:
+            drv.close()
+        except Exception:
+            pass

@@ -53,6 +53,20 @@ def _run_with_spinner(text, fn, *a, **kw):
         return fn(*a, **kw)
 
 
+def _run_with_bar(text, fn, *a, **kw):
+    """Run fn(..., progress=cb) under a rich progress bar; cb(done, total, label)."""
+    from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+
+    with Progress(TextColumn("{task.description}"), BarColumn(), TextColumn("{task.completed}/"
+                  "{task.total}"), TimeElapsedColumn(), transient=True) as p:
+        task = p.add_task(text, total=None)
+
+        def cb(done, total, label):
+            p.update(task, completed=done, total=total, description=f"{text}: {label}")
+
+        return fn(*a, progress=cb, **kw)
+
+
 def _effects_arg(s: str | None) -> list[str]:
     from .effects import REGISTRY
 
@@ -159,32 +173,15 @@ def _fit_json(env, fit, model_file):
             "unidentified": fit.flags, "model_file": str(model_file)}
 
 
-def calibrate(log, env, robot, effects: dict, start_nominal, train_fraction, auto=False):
-    from .diagnose import diagnose
-    from .fit import fit_model, start_from
+def calibrate(log, env, robot, effects: dict, start_nominal, train_fraction, auto=False,
+              progress=None):
+    from .diagnose import auto_calibrate
+    from .fit import fit_model
 
-    fit = fit_model(log, env, robot, effects, start_nominal=start_nominal,
-                    train_fraction=train_fraction)
-    if not auto:
-        return fit, []
-    rounds = []
-    while True:
-        doc, _ = diagnose(log, env, robot, {e.name: e.to_dict() for e in fit.effects},
-                          start_nominal=fit.nominal, train_fraction=train_fraction)
-        if not doc["ranking"]:
-            break
-        top = doc["ranking"][0]
-        kw = start_from(fit)
-        kw["effects"][top["effect"]] = {}
-        new = fit_model(log, env, robot, **kw, train_fraction=train_fraction)
-        rounds.append({"added": top["effect"], "before_mm": fit.heldout_rmse_mm,
-                       "after_mm": new.heldout_rmse_mm})
-        if new.heldout_rmse_mm >= 0.98 * fit.heldout_rmse_mm:
-            rounds[-1]["kept"] = False
-            break
-        rounds[-1]["kept"] = True
-        fit = new
-    return fit, rounds
+    if auto:
+        return auto_calibrate(log, env, robot, effects, start_nominal, train_fraction, progress)
+    return fit_model(log, env, robot, effects, start_nominal=start_nominal,
+                     train_fraction=train_fraction, progress=progress), []
 
 
 def cmd_calibrate(a):
@@ -203,8 +200,8 @@ def cmd_calibrate(a):
             effects[n] = {}
     else:
         effects = {n: eff_model.get(n, {}) for n in _effects_arg(spec)}
-    fit, rounds = _run_with_spinner("calibrating", calibrate, log, a.env, robot, effects,
-                                    nominal, a.train_fraction, auto)
+    fit, rounds = _run_with_bar("calibrating", calibrate, log, a.env, robot, effects,
+                                nominal, a.train_fraction, auto)
     out = save_model(a.out, a.env, fit.robot, fit.measurement, fit.effects,
                      {"log": str(a.log), "heldout_rmse_mm": fit.heldout_rmse_mm,
                       "nominal": fit.nominal, "rounds": rounds})
@@ -252,7 +249,7 @@ def cmd_diagnose(a):
 
     log = load_log(a.log)
     robot, eff_model, _, nominal = _robot_and_model(a.env, a.model)
-    doc, extras = _run_with_spinner("diagnosing", diagnose, log, a.env, robot, eff_model,
+    doc, extras = _run_with_bar("diagnosing", diagnose, log, a.env, robot, eff_model,
                                     start_nominal=nominal or None,
                                     train_fraction=a.train_fraction, log_name=str(a.log))
     _print_ranking(doc)
@@ -292,15 +289,14 @@ def cmd_demo(a):
         log_path = str(log.save(out / "demo_log.csv"))
         print(f"synthesised {log_path}: {a.commands} commands, hidden effect kept secret "
               f"from the diagnosis (it is '{hidden}')")
-    doc, extras = _run_with_spinner("diagnosing", diagnose, log, env, robot, {},
-                                    log_name=log_path)
+    doc, extras = _run_with_bar("diagnosing", diagnose, log, env, robot, {}, log_name=log_path)
     _print_ranking(doc)
     (out / "diagnosis.json").write_text(json.dumps(doc, indent=2))
     diagnose_report(log, doc, extras, robot, log_path, env, out / "report.html")
     top = doc["ranking"][0]["effect"]
     kw = start_from(extras["base"])
     kw["effects"][top] = {}
-    fit = _run_with_spinner(f"calibrating with {top}", fit_model, log, env, robot, **kw)
+    fit = _run_with_bar(f"calibrating with {top}", fit_model, log, env, robot, **kw)
     from .modelfile import save_model
 
     save_model(out / "model.yaml", env, fit.robot, fit.measurement, fit.effects,

@@ -9,7 +9,8 @@
    first sample after a change, magnitude nonlinearity, which chamber is active, the regulator
    grid), plus residual autocorrelation and residual-input cross-correlation with 95 % bands.
    These use the log alone, not our simulator's parameterisation.
-4. Add each candidate, fit its parameters, measure the held-out error.
+4. Add each candidate, fit its parameters together with the stiffness and gain of every segment
+   (geometry and mounting stay at the current model's values), measure the held-out error.
 5. Rank by held-out error; the evidence sentence quotes the signature.
 """
 
@@ -167,7 +168,8 @@ def _fit_candidate(args):
     eff = dict(base_kw["effects"])
     eff[name] = {}
     cal = Calibrator(log, env, robot, eff, start_nominal=base_kw["start_nominal"],
-                     train_fraction=train_fraction, freeze_nominal=False, max_nfev=80,
+                     train_fraction=train_fraction, max_nfev=80,
+                     free_nominal=("EI_scale", "gain_scale"),
                      fixed={n: v for n, v in base_kw["effects"].items()})
     r = cal.fit()
     return name, r
@@ -177,23 +179,31 @@ def diagnose(log: Log, env: str, robot, model_effects: dict | None = None,
              start_nominal: dict | None = None, train_fraction: float = 0.8,
              processes: int = 2, progress=None, log_name: str = "") -> tuple[dict, dict]:
     """Returns (the JSON document, extras for the report: fits and correlations)."""
+    cands = [n for n in candidates_for(robot) if n not in (model_effects or {})]
+    if progress:
+        progress(0, len(cands) + 1, "fitting the current model")
     base = Calibrator(log, env, robot, model_effects or {}, start_nominal=start_nominal,
                       train_fraction=train_fraction).fit()
-    if progress:
-        progress("baseline fitted")
     res = base.residual(log)
     sig = signatures(log, robot, res, base.train)
-    cands = [n for n in candidates_for(robot) if n not in (model_effects or {})]
     base_kw = start_from(base)
     jobs = [(log, env, robot, base_kw, n, train_fraction) for n in cands]
+    fits = {}
+
+    def collect(it):
+        for name, r in it:
+            fits[name] = r
+            if progress:
+                progress(len(fits) + 1, len(cands) + 1, f"fitted + {name}")
+
+    if progress:
+        progress(1, len(cands) + 1, "fitting each candidate effect")
     if processes > 1 and len(jobs) > 1:
         ctx = mp.get_context("fork")
         with ctx.Pool(processes) as pool:
-            fits = dict(pool.imap_unordered(_fit_candidate, jobs))
+            collect(pool.imap_unordered(_fit_candidate, jobs))
     else:
-        fits = dict(map(_fit_candidate, jobs))
-    if progress:
-        progress("candidates fitted")
+        collect(map(_fit_candidate, jobs))
     floor = noise_floor_mm(log)
     b = base.heldout_rmse_mm
     ranking = []
@@ -228,5 +238,34 @@ def diagnose(log: Log, env: str, robot, model_effects: dict | None = None,
     return doc, extras
 
 
-__all__ = ["diagnose", "signatures", "noise_floor_mm", "data_checks", "candidates_for",
+def auto_calibrate(log: Log, env: str, robot, effects: dict | None = None,
+                   start_nominal: dict | None = None, train_fraction: float = 0.8,
+                   progress=None, min_gain: float = 0.02):
+    """Add the top-ranked effect while held-out error keeps falling by more than min_gain.
+
+    Returns (final FitResult, rounds: [{added, before_mm, after_mm, kept}])."""
+    from .fit import fit_model
+
+    fit = fit_model(log, env, robot, effects or {}, start_nominal=start_nominal,
+                    train_fraction=train_fraction, progress=progress)
+    rounds = []
+    while True:
+        doc, _ = diagnose(log, env, robot, {e.name: e.to_dict() for e in fit.effects},
+                          start_nominal=fit.nominal, train_fraction=train_fraction)
+        if not doc["ranking"]:
+            break
+        top = doc["ranking"][0]["effect"]
+        kw = start_from(fit)
+        kw["effects"][top] = {}
+        new = fit_model(log, env, robot, **kw, train_fraction=train_fraction, progress=progress)
+        kept = new.heldout_rmse_mm < (1 - min_gain) * fit.heldout_rmse_mm
+        rounds.append({"added": top, "before_mm": fit.heldout_rmse_mm,
+                       "after_mm": new.heldout_rmse_mm, "kept": bool(kept)})
+        if not kept:
+            break
+        fit = new
+    return fit, rounds
+
+
+__all__ = ["diagnose", "auto_calibrate", "signatures", "noise_floor_mm", "data_checks", "candidates_for",
            "FitResult", "rmse"]

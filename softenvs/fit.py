@@ -1,10 +1,10 @@
 """Calibration: fit the nominal model plus chosen effects to a log, report held-out error.
 
-Parameters. The nominal model's physical parameters (per-segment bending stiffness EI and chamber
-gain as factors on the RobotSpec values, the distal segments' chamber angle, the mounting roll
-that sets gravity's direction about the axis) are ``mujoco.sysid.Parameter`` objects whose
-modifiers edit the MjSpec through the RobotSpec. Effect parameters live outside MjModel (states of
-the signal path: plays, relaxation, delay), so they are plain bounded parameters of our own.
+Parameters. The nominal model's physical parameters (per-segment bending stiffness EI, chamber gain
+and length as factors on the RobotSpec values, the tip-sensor offset, the distal segments'
+chamber angle, the mounting roll that sets gravity's direction about the axis) edit the MjSpec
+through the RobotSpec. Effect parameters live outside MjModel (states of the signal path: plays,
+relaxation, delay), so all parameters are plain bounded parameters of our own.
 
 Solver. ``mujoco.sysid``'s rollout residuals assume a time-stepped trajectory from a known
 initial state; our quasi-static replay carries effect states that MjModel does not hold, so the
@@ -36,9 +36,9 @@ from .sim.simulator import Measurement, Simulator
 
 # non-smooth parameters searched on a grid before the smooth ones are fitted
 GRIDS = {
-    ("delay", "delay_s"): [0.0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.75, 1.0],
-    ("quantization", "step_bar"): [0.02, 0.05, 0.1, 0.2],
-    ("quantization", "deadband_bar"): [0.0, 0.03, 0.05, 0.08, 0.12, 0.16],
+    ("delay", "delay_s"): [round(0.05 * i, 2) for i in range(21)],
+    ("quantization", "step_bar"): [round(0.01 * i, 2) for i in range(1, 31)],
+    ("quantization", "deadband_bar"): [round(0.01 * i, 2) for i in range(21)],
 }
 
 
@@ -58,6 +58,10 @@ def nominal_params(robot) -> list[NominalParam]:
                                 f"segment {i + 1} bending stiffness / RobotSpec EI"))
         out.append(NominalParam(f"gain_scale_{i + 1}", "1", 0.2, 5.0,
                                 f"segment {i + 1} chamber area / RobotSpec area"))
+        out.append(NominalParam(f"length_scale_{i + 1}", "1", 0.7, 1.4,
+                                f"segment {i + 1} length / RobotSpec length"))
+    out.append(NominalParam("connector_scale", "1", 0.3, 3.0,
+                            "tip-sensor offset beyond each segment / RobotSpec connector_length"))
     for i in range(1, robot.n_segments):
         out.append(NominalParam(f"chamber_angle_{i + 1}", "rad", -np.pi, np.pi,
                                 f"segment {i + 1} chamber-1 angle relative to segment 1"))
@@ -70,11 +74,13 @@ def apply_nominal(robot, values: dict) -> "pspec.RobotSpec":
     r = robot
     for i, seg in enumerate(robot.segments):
         r = r.replace_segment(i, EI=seg.EI * values.get(f"EI_scale_{i + 1}", 1.0),
-                              chamber_area=seg.chamber_area * values.get(f"gain_scale_{i + 1}", 1.0))
+                              chamber_area=seg.chamber_area * values.get(f"gain_scale_{i + 1}", 1.0),
+                              length=seg.length * values.get(f"length_scale_{i + 1}", 1.0))
         if i > 0:
             r = r.replace_segment(i, chamber_angle0=seg.chamber_angle0
                                   + values.get(f"chamber_angle_{i + 1}", 0.0))
-    return r.replace(mount_roll=robot.mount_roll + values.get("mount_roll", 0.0))
+    return r.replace(mount_roll=robot.mount_roll + values.get("mount_roll", 0.0),
+                     connector_length=robot.connector_length * values.get("connector_scale", 1.0))
 
 
 def kabsch(sim: np.ndarray, meas: np.ndarray):
@@ -138,7 +144,8 @@ class Calibrator:
     def __init__(self, log: Log, env: str, robot, effects: dict[str, dict] | None = None,
                  start_nominal: dict | None = None, train_fraction: float = 0.8,
                  fixed: dict[str, dict] | None = None, max_nfev: int = 200,
-                 freeze_nominal: bool = False):
+                 freeze_nominal: bool = False, progress=None,
+                 free_nominal: tuple[str, ...] | None = None):
         self.log, self.env, self.robot0 = log, env, robot
         self.meas = log.positions()
         self.train = split_mask(log, train_fraction)
@@ -149,6 +156,9 @@ class Calibrator:
             p.name, 0.0 if p.unit == "rad" else 1.0) for p in self.nominal_defs}
         self.max_nfev = max_nfev
         self.freeze_nominal = freeze_nominal  # fit only effect parameters (diagnosis ranking)
+        self.progress = progress  # callable(done, total, label) or None
+        # nominal parameters refitted (prefixes); None: all of them
+        self.free_nominal = free_nominal
         self.n_evals = 0
         for n in self.effects_start:
             if n not in REGISTRY:
@@ -156,8 +166,9 @@ class Calibrator:
 
     # ---- parameter vector: nominal, then the smooth effect params
     def _layout(self):
-        lay = [] if self.freeze_nominal else [("nominal", p.name, None, p.lo, p.hi)
-                                              for p in self.nominal_defs]
+        lay = [] if self.freeze_nominal else [
+            ("nominal", p.name, None, p.lo, p.hi) for p in self.nominal_defs
+            if self.free_nominal is None or p.name.startswith(self.free_nominal)]
         for name in self.effects_start:
             cls = REGISTRY[name]
             proto = cls(self.robot0)
@@ -201,6 +212,8 @@ class Calibrator:
     def simulate(self, x, grid_choice):
         robot, effects, _ = self.build(x, grid_choice)
         self.n_evals += 1
+        if self.progress:
+            self.progress(self.n_evals, self.max_nfev, "model evaluations")
         return replay(Simulator(robot, effects), self.log.t, self.log.u)
 
     def _residual(self, x, grid_choice):
@@ -223,25 +236,29 @@ class Calibrator:
             x.append(float(np.clip(v, lo + 1e-9 * (hi - lo), hi - 1e-9 * (hi - lo))))
         return np.array(x)
 
-    def _grid_options(self):
-        keys = [(n, p) for (n, p) in GRIDS if n in self.effects_start
+    def _grid_keys(self):
+        return [(n, p) for (n, p) in GRIDS if n in self.effects_start
                 and p not in self.fixed.get(n, {})]
-        combos = list(itertools.product(*[GRIDS[k] for k in keys]))
-        return keys, combos
+
+    def _grid_search(self, x0) -> dict:
+        """Coordinate search over the non-smooth parameters (two passes), smooth ones at x0."""
+        keys = self._grid_keys()
+        choice = {k: GRIDS[k][0] for k in keys}
+        for k in keys:  # start from the effect's own starting value where it is on the grid
+            v = self._effect_values(k[0], {})[k[1]]
+            choice[k] = min(GRIDS[k], key=lambda g: abs(g - float(v)))
+        for _ in range(2 if len(keys) > 1 else 1):
+            for k in keys:
+                costs = [float(np.sum(self._residual(x0, {**choice, k: g}) ** 2)) for g in GRIDS[k]]
+                choice[k] = GRIDS[k][int(np.argmin(costs))]
+        return choice
 
     def fit(self, progress=None) -> FitResult:
         x0 = self.x0()
         lay = self._layout()
         lo = np.array([l[3] for l in lay])
         hi = np.array([l[4] for l in lay])
-        keys, combos = self._grid_options()
-        best = None
-        for combo in combos:  # non-smooth parameters: grid at the starting smooth values
-            gc = dict(zip(keys, combo))
-            c = float(np.sum(self._residual(x0, gc) ** 2))
-            if best is None or c < best[0]:
-                best = (c, gc)
-        grid_choice = best[1] if best else {}
+        grid_choice = self._grid_search(x0)
         if len(x0):
             scale = np.where(np.isfinite(hi - lo), (hi - lo) / 10, 1.0)
             res = least_squares(self._residual, x0, bounds=(lo, hi), args=(grid_choice,),

@@ -17,13 +17,8 @@ def _log(effects, seed=1, n=150):
     return synth(Simulator(ROBOT, parse_effects(effects, ROBOT)), ENV, n, seed)
 
 
-# effects verified to rank first within this session's time; delay, drift, payload,
-# quantization and stiffening join once their diagnosis has been measured (issue 3 note)
-VERIFIED = ["asymmetry", "creep", "crosstalk", "hysteresis"]
-
-
 @pytest.mark.slow
-@pytest.mark.parametrize("effect", VERIFIED)
+@pytest.mark.parametrize("effect", candidates_for(ROBOT))
 def test_single_hidden_effect_ranks_first_and_cuts_error(effect):
     doc, _ = diagnose(_log([effect]), ENV, ROBOT)
     top = doc["ranking"][0]
@@ -32,3 +27,17 @@ def test_single_hidden_effect_ranks_first_and_cuts_error(effect):
             or top["heldout_rmse_mm"] <= 1.5 * doc["noise_floor_mm"]), top
     assert set(doc) == {"env", "log", "baseline", "noise_floor_mm", "ranking", "considered"}
     assert {c["effect"] for c in doc["considered"]} == set(candidates_for(ROBOT))
+
+
+@pytest.mark.slow
+def test_two_hidden_effects_top_three_and_two_rounds_find_both():
+    from softenvs.diagnose import auto_calibrate
+
+    hidden = {"creep", "crosstalk"}
+    log = _log(sorted(hidden), seed=4)
+    doc, _ = diagnose(log, ENV, ROBOT)
+    assert hidden <= {r["effect"] for r in doc["ranking"][:3]}, doc["ranking"][:4]
+    fit, rounds = auto_calibrate(log, ENV, ROBOT)
+    kept = [r["added"] for r in rounds if r["kept"]]
+    assert set(kept[:2]) == hidden, rounds
+    assert fit.heldout_rmse_mm <= 1.5 * doc["noise_floor_mm"]

@@ -47,9 +47,11 @@ def test_workspace_symmetric_under_120_deg_rotation(robot):
         np.testing.assert_allclose(b[:, 2], a[:, 2], atol=1e-5)
 
 
-def _loop_area(width):
+def _loop_area(width, chamber=False):
     robot = RobotSpec()
-    sim = make_sim(robot, {"hysteresis": {"width_bar": [width, width]}}, gravity=False)
+    key = "chamber_width_bar" if chamber else "width_bar"
+    other = "width_bar" if chamber else "chamber_width_bar"
+    sim = make_sim(robot, {"hysteresis": {key: [width, width], other: [0, 0]}}, gravity=False)
     ps = np.r_[np.linspace(0, 1.6, 17), np.linspace(1.6, 0, 17)]
     x = []
     for p in ps:
@@ -59,10 +61,11 @@ def _loop_area(width):
     return np.trapezoid(np.abs(up - down), ps[:17]), up, down
 
 
-def test_hysteresis_loop_area_grows_with_width_and_vanishes_at_zero():
-    a0, up0, down0 = _loop_area(0.0)
-    a1, up1, down1 = _loop_area(0.05)
-    a2, _, _ = _loop_area(0.15)
+@pytest.mark.parametrize("chamber", [False, True], ids=["bending_friction", "chamber_wall"])
+def test_hysteresis_loop_area_grows_with_width_and_vanishes_at_zero(chamber):
+    a0, up0, down0 = _loop_area(0.0, chamber)
+    a1, up1, down1 = _loop_area(0.05, chamber)
+    a2, _, _ = _loop_area(0.15, chamber)
     assert a0 < 1e-12
     assert 0 < a1 < a2
     # loading lags unloading: on the way up the tip has moved less (x less negative)
@@ -71,7 +74,8 @@ def test_hysteresis_loop_area_grows_with_width_and_vanishes_at_zero():
 
 def test_hysteresis_is_path_dependent_like_seed_000_fig2():
     robot = RobotSpec()
-    sim = make_sim(robot, {"hysteresis": {"width_bar": [0.15, 0.15]}}, gravity=False)
+    sim = make_sim(robot, {"hysteresis": {"width_bar": [0.15, 0.15],
+                                          "chamber_width_bar": [0, 0]}}, gravity=False)
     static_tips(sim, [1.6, 0, 0, 0, 0, 0])
     a = static_tips(sim, [1.6, 1.6, 0, 0, 0, 0])
     sim.reset()
@@ -198,3 +202,14 @@ def test_quasistatic_matches_time_stepping_with_every_effect(robot):
         b.step_dynamic(p, 2.0)
         yb, _ = b.tip_poses()
         assert np.abs(ya - yb).max() < 1e-5  # 0.01 mm
+
+
+def test_static_residual_equals_mujoco_forward_forces(robot):
+    sim = make_sim(robot, {"crosstalk": {}, "asymmetry": {}})
+    rng = np.random.default_rng(5)
+    sim.solve_static()
+    for _ in range(5):
+        q = rng.normal(0, 0.05, sim.model.nq)
+        sim.data.ctrl[:] = rng.uniform(0, 1.8, sim.nu)
+        np.testing.assert_allclose(sim.solver.residual(q), sim.solver.residual_mujoco(q),
+                                   atol=1e-12)

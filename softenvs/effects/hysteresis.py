@@ -12,6 +12,12 @@ loop's corners like the seed's loops; seed 004's h_q = 2.6-6.7 % of the range co
 width = 0.05-0.13 bar over 2 bar. The effective moment is realised as pressure deltas that sum to
 zero over the segment's chambers, so pressure stiffening is unaffected. Loop area grows with width
 and vanishes at zero.
+
+The elastomer of each chamber wall adds a hysteresis of its own (seed 004 measures a different
+h_q per chamber): ``chamber_width_bar`` runs the same sum of plays on each chamber's pressure
+before the bending friction, with ``chamber_share`` of the response going through the plays and
+the rest directly (the linear term of the Prandtl-Ishlinskii operator; it gives the stiffer
+initial slope after a reversal that Bouc-Wen-like materials show). All are fitted.
 """
 
 from __future__ import annotations
@@ -26,8 +32,15 @@ class Hysteresis(Effect):
     name = "hysteresis"
     params = (
         Param("width_bar", "bar", [0.12], 0.0, 1.0,
-              "half-width of the outermost play, per segment, in bar of chamber pressure",
+              "bending friction: half-width of the outermost vector play, per segment",
               fit_start=[0.05]),
+        Param("chamber_width_bar", "bar", [0.0], 0.0, 1.0,
+              "chamber-wall hysteresis: half-width of the outermost play on each chamber's "
+              "pressure, per segment", fit_start=[0.05]),
+        Param("chamber_share", "1", [1.0], 0.0, 1.0,
+              "share of each chamber's response that goes through its plays; the rest follows "
+              "the pressure at once (the linear term of a Prandtl-Ishlinskii operator)",
+              fit_start=[0.5]),
     )
     n_plays = 4
 
@@ -36,11 +49,19 @@ class Hysteresis(Effect):
 
     def reset(self, rng):
         ns = self.robot.n_segments
-        self._m = np.zeros((ns, self.n_plays, 2))  # play outputs, bar
+        self._m = np.zeros((ns, self.n_plays, 2))  # vector play outputs, bar
+        self._c = np.zeros((3 * ns, self.n_plays))  # chamber play outputs, bar
+        self._frac = (np.arange(self.n_plays) + 1) / self.n_plays
         self._dirs = [self.robot.chamber_directions(s) for s in range(ns)]
 
     def on_apply(self, u):
         u = np.array(u, float)
+        wc = np.repeat(self["chamber_width_bar"], 3)
+        if np.any(wc > 0):  # scalar plays per chamber: y = clip(y, u - r, u + r)
+            r = wc[:, None] * self._frac[None, :]
+            self._c = np.clip(self._c, u[:, None] - r, u[:, None] + r)
+            a = np.repeat(self["chamber_share"], 3)
+            u = (1 - a) * u + a * self._c.mean(axis=1)
         out = u.copy()
         w = self["width_bar"]
         for s, D in enumerate(self._dirs):

@@ -18,6 +18,22 @@ import numpy as np
 
 from ..effects import REGISTRY, Effect, effect_class
 
+BACKEND_PROTOCOL = """What an env needs from its backend (the simulator and every hardware rig provide it):
+
+- ``model``, ``data``: an MjModel/MjData of the robot (for hardware: the nominal model, kept at
+  the last measured configuration where possible, for rendering and spaces);
+- ``robot``: the RobotSpec; ``nu``: number of commands;
+- ``reset(rng)``: back to rest (all chambers vented), time 0;
+- ``command(u)``: send commands (bar) now; ``advance(dt)``: let dt seconds pass (simulated time,
+  or real waiting on hardware); ``solve_static()``: bring ``tip_poses`` up to date (simulator:
+  static equilibrium; hardware: read the trackers);
+- ``step_dynamic(u, period)``: hold u for ``period`` seconds and update ``tip_poses``;
+- ``tip_poses() -> (pos (n_tips, 3) m, rot (n_tips, 3, 3))`` in the base sensor frame;
+- ``effective()``: pressures reaching the actuators (bar); ``commanded``; ``effect_states()``;
+  ``t`` (s since reset); ``measurement.noise_m`` (0 for hardware: its poses are measured);
+  ``rng``: the backend's numpy Generator.
+"""
+
 
 def parse_effects(effects, robot) -> list[Effect]:
     """None | "all" | "name" | [names] | {name: {param: value}} -> effect instances."""

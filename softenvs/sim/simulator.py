@@ -96,7 +96,8 @@ class Simulator:
         self._lti = [e for e in self.effects if e.implements("advance")]
         self._plant = [e for e in self.effects if e.implements("update_model")]
         self._delay = sum(e.delay_s() for e in self.effects if e.implements("delay_s"))
-        self.tip_sites = [self.model.site(n).id for n in robot.tip_sensor_names()]
+        self.tip_sites = np.array([self.model.site(n).id for n in robot.tip_sensor_names()])
+        self._base_site = self.model.site("base_sensor").id
         self._R = self.measurement.rotation()
         self._t0 = np.asarray(self.measurement.translation_m, float)
         self.reset()
@@ -196,22 +197,23 @@ class Simulator:
         """Noise-free tip positions (n_tips, 3) m and rotation matrices (n_tips, 3, 3) in the
         base sensor frame (mounting applied), from the current data."""
         d = self.data
-        base = self.model.site("base_sensor").id
-        Rb = d.site_xmat[base].reshape(3, 3)
-        pb = d.site_xpos[base]
-        pos = np.empty((len(self.tip_sites), 3))
-        rot = np.empty((len(self.tip_sites), 3, 3))
-        for i, s in enumerate(self.tip_sites):
-            p_r = Rb.T @ (d.site_xpos[s] - pb)
-            R_r = Rb.T @ d.site_xmat[s].reshape(3, 3)
-            pos[i] = self._R @ p_r + self._t0
-            rot[i] = self._R @ R_r
-        return pos, rot
+        Rb = d.site_xmat[self._base_site].reshape(3, 3)
+        pb = d.site_xpos[self._base_site]
+        p_r = (d.site_xpos[self.tip_sites] - pb) @ Rb  # rows: Rb.T @ (p - pb)
+        R_r = np.einsum("ji,njk->nik", Rb, d.site_xmat[self.tip_sites].reshape(-1, 3, 3))
+        return p_r @ self._R.T + self._t0, np.einsum("ij,njk->nik", self._R, R_r)
+
+    def tip_positions(self) -> np.ndarray:
+        """Noise-free tip positions (n_tips, 3) m in the base sensor frame (mounting applied)."""
+        d = self.data
+        p_r = (d.site_xpos[self.tip_sites] - d.site_xpos[self._base_site]) \
+            @ d.site_xmat[self._base_site].reshape(3, 3)
+        return p_r @ self._R.T + self._t0
 
     def measure(self, noise: bool = True) -> np.ndarray:
         """Measured tip positions (n_tips, 3) in m, base sensor frame, after a static solve."""
         self.solve_static()
-        pos, _ = self.tip_poses()
+        pos = self.tip_positions()
         if noise and self.measurement.noise_m > 0:
             pos = pos + self.rng.normal(0.0, self.measurement.noise_m, pos.shape)
         return pos

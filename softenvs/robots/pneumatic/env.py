@@ -66,8 +66,10 @@ class SoftPneumaticEnv(SoftRobotEnv):
                  noise: bool = True, success_tolerance: float = 1e-3,
                  render_mode: str | None = None, invalid_action: str = "clip", backend="sim",
                  rig=None):
-        if backend != "sim":
-            raise ValueError("backend must be 'sim' (the hardware bridge is hw_bridge's)")
+        if backend not in ("sim", "hardware"):
+            raise ValueError(f"backend must be 'sim' or 'hardware', got {backend!r}")
+        if backend == "hardware" and rig is None:
+            raise ValueError("backend='hardware' needs rig=FILE (a YAML rig file)")
         measurement = None
         if model is not None:
             from ...modelfile import load_model, robot_from_dict
@@ -86,7 +88,13 @@ class SoftPneumaticEnv(SoftRobotEnv):
                     merged.setdefault(e.name, e.to_dict())
             effects = merged
         robot = _robot_for(n_segments, n_links, robot)
-        sim = Simulator(robot, parse_effects(effects, robot), measurement)
+        if backend == "hardware":
+            from hw_bridge.backend import HardwareBackend  # the real devices (see hw_bridge/)
+
+            sim = HardwareBackend.from_rig(rig, robot)
+            noise = False  # measured poses already carry the tracker's noise
+        else:
+            sim = Simulator(robot, parse_effects(effects, robot), measurement)
         super().__init__(sim, step_mode, settle_time, control_period, render_mode,
                          invalid_action=invalid_action)
         self.robot = robot

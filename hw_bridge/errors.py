@@ -9,7 +9,12 @@ failed experiment says what happened without a traceback.
     ├── DeviceProtocolError  replies kept arriving garbled (bad CRC, cut short, NAK CRC)
     ├── DeviceRejected       the device understood the command and refused it
     │   └── EStopLatched     the regulator bridge is latched in emergency stop
-    └── DeviceMismatch       the firmware does not match the rig file (channels, limits)
+    ├── DeviceMismatch       the firmware does not match the rig file (channels, limits)
+    ├── SensorMissing        a tracker sensor named in the rig file is not seen (never stale data)
+    └── NotAtRest            the regulators did not vent within the rig's timeout
+
+A rig file that cannot be used raises :class:`RigError` (a ``ValueError``: the
+file, not the device, is at fault); its message names the file and the key.
 
 Malformed lines themselves raise :class:`hw_bridge.protocol.ProtocolError`, and
 invalid pressure commands raise :class:`hw_bridge.safety.CommandError`; both
@@ -26,6 +31,9 @@ __all__ = [
     "DeviceRejected",
     "EStopLatched",
     "DeviceMismatch",
+    "SensorMissing",
+    "NotAtRest",
+    "RigError",
 ]
 
 
@@ -55,3 +63,15 @@ class EStopLatched(DeviceRejected):
 
 class DeviceMismatch(HardwareError):
     """The connected firmware disagrees with the rig file (channel count, compiled-in limits)."""
+
+
+class SensorMissing(HardwareError):
+    """A tracker sensor of the rig file is reported MISSING/DISABLED or absent, or its frames froze."""
+
+
+class NotAtRest(HardwareError):
+    """After a vent, the measured chamber pressures stayed above the rig's tolerance."""
+
+
+class RigError(ValueError):
+    """A rig file that is missing, unreadable or inconsistent; the one-line message names file and key."""

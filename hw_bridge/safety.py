@@ -33,6 +33,10 @@ A rig file is YAML with a ``regulator`` section::
       min_bar: 0.0          # one number, or a list of `channels` numbers
       max_bar: 1.6
       max_rate_bar_s: 8.0   # optional (omit or null: no rate limit)
+
+The same section carries the link settings of the regulator bridge (``port``,
+``baudrate``, ``timeout_s``, ``retries``, ``connect_timeout_s``,
+``watchdog_s``; see hw_bridge/README.md); :class:`Limits` accepts and ignores them.
 """
 
 from __future__ import annotations
@@ -53,6 +57,9 @@ from .protocol import MAX_ABS_MBAR, MAX_CHANNELS
 __all__ = ["Limits", "LimitsError", "CommandError", "ClampWarning", "clamp_command", "to_wire_mbar"]
 
 _MAX_PLAUSIBLE_BAR = MAX_ABS_MBAR / 1000.0
+
+LINK_KEYS = frozenset({"port", "baudrate", "timeout_s", "retries", "connect_timeout_s", "watchdog_s"})
+"""Keys of a rig file's regulator section that configure the link, not the limits."""
 
 
 class CommandError(ValueError):
@@ -162,13 +169,14 @@ class Limits:
 
     @classmethod
     def from_mapping(cls, section: Mapping[str, Any], name: str = "") -> "Limits":
-        """Limits from a rig file's ``regulator`` mapping (keys: channels, min_bar, max_bar, max_rate_bar_s)."""
+        """Limits from a rig file's ``regulator`` mapping (keys: channels, min_bar, max_bar, max_rate_bar_s;
+        the link keys of :data:`LINK_KEYS` are ignored here)."""
         if not isinstance(section, Mapping):
             raise LimitsError(f"the regulator section must be a mapping, got {type(section).__name__}")
         allowed = {"channels", "min_bar", "max_bar", "max_rate_bar_s"}
-        unknown = sorted(set(section) - allowed)
+        unknown = sorted(set(section) - allowed - LINK_KEYS)
         if unknown:
-            raise LimitsError(f"unknown key(s) {unknown} in the regulator section; allowed: {sorted(allowed)}")
+            raise LimitsError(f"unknown key(s) {unknown} in the regulator section; allowed: {sorted(allowed | LINK_KEYS)}")
         missing = sorted({"channels", "min_bar", "max_bar"} - set(section))
         if missing:
             raise LimitsError(f"the regulator section lacks {missing}")

@@ -144,7 +144,7 @@ def cmd_compare(a):
         pos = pos @ R.T + t
     err = pos - meas
     since = log.samples_since_change()
-    settled = since >= 3
+    settled = since >= min(3, int(since.max()))
     res = {"env": a.env, "log": str(a.log), "rmse_mm": rmse(err),
            "per_sensor": {r: {"all_rmse_mm": rmse(err[:, i]),
                               "settled_rmse_mm": rmse(err[settled, i]),

@@ -10,6 +10,10 @@ sensor that is not seen; positions beyond the 7-character field
 (|x| >= 10000 mm) are reported MISSING and out of volume. Frames count at
 ``frame_rate_hz`` (the Aurora's 40 Hz by default).
 
+Every received line is kept in :attr:`AuroraEmulator.received` and, decoded
+as a :class:`ReceivedNdiCommand`, passed to ``on_received`` (called in the
+emulator thread).
+
 Fault switches (:class:`AuroraFaults`, set with :meth:`AuroraEmulator.inject`)::
 
     missing            handles always reported MISSING
@@ -30,7 +34,7 @@ from typing import Callable, Mapping, Sequence
 from ..ndi import PORT_ENABLED, PORT_INITIALIZED, PORT_OCCUPIED, PORT_OUT_OF_VOLUME, crc16
 from ._pty import PtyDevice
 
-__all__ = ["AuroraEmulator", "AuroraFaults"]
+__all__ = ["AuroraEmulator", "AuroraFaults", "ReceivedNdiCommand"]
 
 PoseFn = Callable[[float], Mapping[str, "tuple[Sequence[float], Sequence[float]] | None"]]
 
@@ -46,6 +50,18 @@ class AuroraFaults:
     partial_replies: int = 0
     drop_replies: int = 0
     disconnect_after: int | None = None
+
+
+@dataclass(frozen=True)
+class ReceivedNdiCommand:
+    """One line as the emulator received it (times in s); ``error`` says why it was refused, if it was."""
+
+    t_s: float
+    wall_time_s: float
+    raw: str
+    name: str | None
+    params: str | None
+    error: str | None = None
 
 
 def _signed(value: float, scale: float, digits: int) -> str:
@@ -64,6 +80,7 @@ class AuroraEmulator(PtyDevice):
         rms_error_mm: float = 0.05,
         frame_rate_hz: float = 40.0,
         faults: AuroraFaults | None = None,
+        on_received: Callable[[ReceivedNdiCommand], None] | None = None,
     ) -> None:
         super().__init__(b"\r", 256)
         if not callable(poses):
@@ -75,6 +92,7 @@ class AuroraEmulator(PtyDevice):
         self.rms_error_mm = float(rms_error_mm)
         self.frame_rate_hz = float(frame_rate_hz)
         self.faults = faults if faults is not None else AuroraFaults()
+        self.on_received = on_received
         self.received: list[tuple[float, str]] = []
         """(monotonic time in s, command text without CR) of every received line."""
         self.initialized = False
@@ -161,23 +179,32 @@ class AuroraEmulator(PtyDevice):
         self.received.append((t, text))
         limit = self.faults.disconnect_after
         if limit is not None and len(self.received) >= limit:
+            self._notify(t, text, None, None, "disconnected")
             self.disconnect()
             return
         m = _COMMAND_RE.match(text)
         if not m:
+            self._notify(t, text, None, None, "not a command")
             self._error(0x01)
             return
         name, sep, params = m.groups()
         if sep == ":":
             if len(params) < 4:
+                self._notify(t, text, name, params, "no CRC")
                 self._error(0x04)
                 return
             body, crc_text = text[:-4], params[-4:]
             if not re.fullmatch(r"[0-9A-F]{4}", crc_text) or int(crc_text, 16) != crc16(body.encode("ascii")):
+                self._notify(t, text, name, params[:-4], "bad CRC")
                 self._error(0x04)
                 return
             params = params[:-4]
+        self._notify(t, text, name, params, None)
         self._execute(name, params, t)
+
+    def _notify(self, t: float, raw: str, name: str | None, params: str | None, error: str | None) -> None:
+        if self.on_received is not None:
+            self.on_received(ReceivedNdiCommand(t, time.time(), raw, name, params, error))
 
     def _execute(self, name: str, params: str, t: float) -> None:
         if name == "INIT":

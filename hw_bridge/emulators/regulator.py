@@ -7,8 +7,9 @@ that follow the setpoint with first-order dynamics of time constant
 ``tau_s`` (s), ``p(t) = sp + (p0 - sp) exp(-(t - t0) / tau_s)``, in bar.
 
 Every received line is decoded and recorded with its monotonic and wall time
-(s) in :attr:`RegulatorEmulator.received` and, with ``log_path``, appended to
-a JSON-lines file. Fault switches (:class:`RegulatorFaults`, changed at run
+(s) in :attr:`RegulatorEmulator.received`, passed to ``on_received`` (a
+callable taking the :class:`ReceivedCommand`, called in the emulator thread)
+and, with ``log_path``, appended to a JSON-lines file. Fault switches (:class:`RegulatorFaults`, changed at run
 time with :meth:`RegulatorEmulator.inject`) count down per reply::
 
     drop_replies      execute, send nothing
@@ -33,7 +34,7 @@ import math
 import time
 from dataclasses import asdict, dataclass, fields
 from pathlib import Path
-from typing import Sequence
+from typing import Callable, Sequence
 
 from .. import protocol
 from ..protocol import ChecksumError, FrameError, MessageError, ProtocolError
@@ -92,6 +93,7 @@ class RegulatorEmulator(PtyDevice):
         watchdog_ms: int = 1000,
         log_path: str | Path | None = None,
         faults: RegulatorFaults | None = None,
+        on_received: Callable[[ReceivedCommand], None] | None = None,
     ) -> None:
         super().__init__(b"\n", protocol.MAX_LINE_BYTES)
         if not 1 <= n_channels <= protocol.MAX_CHANNELS:
@@ -104,6 +106,7 @@ class RegulatorEmulator(PtyDevice):
         self.tau_s = float(tau_s)
         self.watchdog_ms = int(watchdog_ms)
         self.faults = faults if faults is not None else RegulatorFaults()
+        self.on_received = on_received
         self.received: list[ReceivedCommand] = []
         """Every received line, decoded, in arrival order."""
         self.watchdog_trips = 0
@@ -163,6 +166,8 @@ class RegulatorEmulator(PtyDevice):
 
     def _record(self, cmd: ReceivedCommand) -> None:
         self.received.append(cmd)
+        if self.on_received is not None:
+            self.on_received(cmd)
         if self._log_file is not None:
             self._log_file.write(json.dumps(asdict(cmd)) + "\n")
             self._log_file.flush()

@@ -147,6 +147,9 @@ class SoftRobotEnv(gym.Env):
         if self._renderer is not None:
             self._renderer.close()
             self._renderer = None
+        closer = getattr(self.sim, "close", None)  # hardware backends vent and release ports
+        if closer is not None:
+            closer()
 
     def _reset_backend(self, seed: int | None) -> None:
         super().reset(seed=seed)

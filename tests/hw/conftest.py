@@ -39,3 +39,26 @@ def driver(emulator, limits6):
             drv.close()
         except Exception:
             pass
+
+
+@pytest.fixture
+def emulated_rig(tmp_path):
+    """Factory: ``emulated_rig(n_segments=2, **sections)`` -> (EmulatedRig, path of its pty rig file).
+
+    The emulators are stopped after the test (backends opened on them must be closed by the test).
+    """
+    from hw_bridge.emulate import EmulatedRig
+
+    from .hw_helpers import rig_doc, write_yaml
+
+    started = []
+
+    def make(n_segments: int = 2, *, received_log=None, **sections):
+        src = write_yaml(tmp_path / f"rig{len(started)}.yaml", rig_doc(n_segments, **sections))
+        emu = EmulatedRig(src, received_log=received_log).start()
+        started.append(emu)
+        return emu, emu.write_rig(tmp_path / f"rig{len(started) - 1}-emulated.yaml")
+
+    yield make
+    for emu in started:
+        emu.stop()

@@ -70,6 +70,9 @@ class SoftPneumaticEnv(SoftRobotEnv):
             raise ValueError(f"backend must be 'sim' or 'hardware', got {backend!r}")
         if backend == "hardware" and rig is None:
             raise ValueError("backend='hardware' needs rig=FILE (a YAML rig file)")
+        if backend == "hardware" and (effects is not None or model is not None):
+            raise ValueError("effects= and model= configure the simulator; a hardware rig's "
+                             "fitted model goes in its rig file (model: key)")
         measurement = None
         if model is not None:
             from ...modelfile import load_model, robot_from_dict

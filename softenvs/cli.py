@@ -31,13 +31,13 @@ def _robot_and_model(env: str, model: str | None):
         raise UsageError(f"unknown env {env!r}; choose one of {', '.join(ENV_IDS)}")
     robot = pspec.RobotSpec() if env == "SoftPneumatic2Seg-v0" else pspec.one_segment()
     if model is None:
-        return robot, {}, None, {}
+        return robot, {}, None
     doc = load_model(model)
     if doc["env"] != env:
         raise UsageError(f"{model} is a model of {doc['env']}, not {env}")
     robot = robot_from_dict(pspec.RobotSpec, pspec.SegmentSpec, doc["robot"])
-    return robot, dict(doc["effects"]), Measurement.from_dict(doc["measurement"]), \
-        doc.get("provenance", {}).get("nominal", {})
+    # the stored robot already carries the fitted values: a new fit starts at scale 1 from it
+    return robot, dict(doc["effects"]), Measurement.from_dict(doc["measurement"])
 
 
 def _spinner(text):
@@ -85,7 +85,7 @@ def cmd_synth(a):
     from .replay import synth
     from .sim.simulator import Simulator
 
-    robot, eff_model, meas, _ = _robot_and_model(a.env, a.model)
+    robot, eff_model, meas = _robot_and_model(a.env, a.model)
     names = _effects_arg(a.effects)
     effects = parse_effects({**eff_model, **{n: {} for n in names}}, robot)
     if a.commands < 1:
@@ -107,7 +107,7 @@ def _sim_from(a):
     from .envs.base import parse_effects
     from .sim.simulator import Simulator
 
-    robot, eff, meas, _ = _robot_and_model(a.env, a.model)
+    robot, eff, meas = _robot_and_model(a.env, a.model)
     return Simulator(robot, parse_effects(eff, robot), meas)
 
 
@@ -189,11 +189,13 @@ def cmd_calibrate(a):
     from .modelfile import save_model
 
     log = load_log(a.log)
-    robot, eff_model, _, nominal = _robot_and_model(a.env, a.model)
+    robot, eff_model, _ = _robot_and_model(a.env, a.model)
     spec = a.effects or "none"
     auto = spec == "auto"
-    if auto or spec == "none":
-        effects = dict(eff_model) if a.model else {}
+    if spec == "none":
+        effects = {}
+    elif auto:
+        effects = dict(eff_model)
     elif spec.startswith("+"):
         effects = dict(eff_model)
         for n in _effects_arg(spec[1:]):
@@ -201,7 +203,7 @@ def cmd_calibrate(a):
     else:
         effects = {n: eff_model.get(n, {}) for n in _effects_arg(spec)}
     fit, rounds = _run_with_bar("calibrating", calibrate, log, a.env, robot, effects,
-                                nominal, a.train_fraction, auto)
+                                None, a.train_fraction, auto)
     out = save_model(a.out, a.env, fit.robot, fit.measurement, fit.effects,
                      {"log": str(a.log), "heldout_rmse_mm": fit.heldout_rmse_mm,
                       "nominal": fit.nominal, "rounds": rounds})
@@ -248,9 +250,9 @@ def cmd_diagnose(a):
     from .logs import load_log
 
     log = load_log(a.log)
-    robot, eff_model, _, nominal = _robot_and_model(a.env, a.model)
+    robot, eff_model, _ = _robot_and_model(a.env, a.model)
     doc, extras = _run_with_bar("diagnosing", diagnose, log, a.env, robot, eff_model,
-                                    start_nominal=nominal or None,
+                                    start_nominal=None,
                                     train_fraction=a.train_fraction, log_name=str(a.log))
     _print_ranking(doc)
     Path(a.json).write_text(json.dumps(doc, indent=2))

@@ -281,7 +281,10 @@ class Calibrator:
         R, t = kabsch(st, mt)
         sim_pos = s @ R.T + t
         err = sim_pos - self.meas
-        noise = rmse(err[self.train]) / np.sqrt(3)
+        from .diagnose import noise_floor_mm
+
+        floor = noise_floor_mm(self.log)  # 3D RMS from sample-to-sample jitter late in holds
+        noise = floor / np.sqrt(3) if np.isfinite(floor) else rmse(err[self.train]) / np.sqrt(3)
         measurement = Measurement(t * 1e-3, _rotvec(R), float(noise) * 1e-3)
         held = ~self.train
         per = {}

@@ -111,6 +111,11 @@ def test_cli_synth_replay_calibrate_and_model_file(tmp_path):
     # without creep, any delay in (0, 0.5 s] shows the same samples at 0.5 s spacing
     assert 0 < doc["params"]["delay.delay_s"]["value"] <= 0.5
     assert doc["heldout_rmse_mm"] < 0.15
+    # the model file reproduces the fit: robot, effects and mounting transform
+    assert main(["compare", str(log), "--model", str(tmp_path / "m.yaml"),
+                 "--json", str(tmp_path / "c.json")]) == 0
+    cmp = json.loads((tmp_path / "c.json").read_text())
+    assert cmp["rmse_mm"] < 0.15
     env = gym.make("SoftPneumatic2Seg-v0", model=str(tmp_path / "m.yaml"))
     assert [e.name for e in env.unwrapped.sim.effects] == ["delay"]
     assert main(["calibrate", str(log), "--effects", "+backlash", "--out", "x.yaml"]) == 2

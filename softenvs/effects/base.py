@@ -132,9 +132,4 @@ def effect_class(name: str) -> type[Effect]:
         raise ValueError(f"unknown effect {name!r}; known effects: {sorted(REGISTRY)}") from None
 
 
-def replace_values(effect: Effect, **values) -> Effect:
-    merged = {**effect.to_dict(), **values}
-    return type(effect)(effect.robot, **merged)
-
-
 __all__ = ["Param", "Effect", "REGISTRY", "register", "effect_class", "HOOKS"]

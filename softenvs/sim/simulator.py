@@ -221,9 +221,5 @@ class Simulator:
     def effect_states(self) -> dict:
         return {e.name: e.state() for e in self.effects if e.state()}
 
-    def replace(self, **kw) -> "Simulator":
-        return Simulator(kw.get("robot", self.robot), kw.get("effects", self.effects),
-                         kw.get("measurement", self.measurement), self._builder)
-
 
 __all__ = ["Simulator", "Measurement", "ORDER"]

@@ -11,7 +11,10 @@
    These use the log alone, not our simulator's parameterisation.
 4. Add each candidate, fit its parameters together with the stiffness and gain of every segment
    (geometry and mounting stay at the current model's values), measure the held-out error.
-5. Rank by held-out error; the evidence sentence quotes the signature.
+5. Rank by the held-out error removed, averaged over sample classes (first sample after a
+   change, second, third, settled) less the worst class's rise, so that an effect which only
+   trades one class's error for another's does not outrank one that lowers them all; ``improvement`` stays the plain
+   fractional fall of the held-out RMS error. The evidence sentence quotes the signature.
 """
 
 from __future__ import annotations
@@ -163,6 +166,29 @@ def data_checks(log: Log, robot) -> dict:
     }
 
 
+def sample_classes(log: Log, held: np.ndarray) -> list[np.ndarray]:
+    """Held-out sample masks by time since the command changed: 0, 1, 2 and >= 3 samples."""
+    since = log.samples_since_change()
+    out = [held & (since == k) for k in (0, 1, 2)] + [held & (since >= 3)]
+    return [m for m in out if m.sum() >= 3]
+
+
+def balanced_improvement(base: FitResult, fit: FitResult, log: Log, classes) -> float:
+    """Mean over sample classes of the fractional fall of held-out RMS error, minus the worst
+    class's rise.
+
+    An effect that lowers the error of one class by raising another's (as hysteresis or drift
+    do when they stand in for missing creep) scores below one that lowers every class, so a
+    dominant missing effect does not hide a second one."""
+    meas = log.positions()
+    vals = []
+    for m in classes:
+        b = rmse(base.sim_pos[m] - meas[m])
+        if b > 0:
+            vals.append(1.0 - rmse(fit.sim_pos[m] - meas[m]) / b)
+    return float(np.mean(vals) + min(0.0, min(vals))) if vals else 0.0
+
+
 def _fit_candidate(args):
     log, env, robot, base_kw, name, train_fraction = args
     eff = dict(base_kw["effects"])
@@ -206,28 +232,35 @@ def diagnose(log: Log, env: str, robot, model_effects: dict | None = None,
         collect(map(_fit_candidate, jobs))
     floor = noise_floor_mm(log)
     b = base.heldout_rmse_mm
-    ranking = []
+    classes = sample_classes(log, ~base.train)
+    ranking, balanced = [], {}
     for n in cands:
         f = fits[n]
         imp = 1.0 - f.heldout_rmse_mm / b if b > 0 else 0.0
+        balanced[n] = balanced_improvement(base, f, log, classes)
         ranking.append({"effect": n, "heldout_rmse_mm": round(f.heldout_rmse_mm, 4),
                         "improvement": round(imp, 4),
                         "evidence": f"{SIGNATURE_TEXT[n]}: this signature explains "
                                     f"{100 * sig.get(n, 0):.0f} % of the baseline residual "
                                     f"variance; adding it moves held-out error {b:.3f} -> "
-                                    f"{f.heldout_rmse_mm:.3f} mm."})
-    ranking.sort(key=lambda r: r["heldout_rmse_mm"])
+                                    f"{f.heldout_rmse_mm:.3f} mm (class-balanced score "
+                                    f"{100 * balanced[n]:+.0f} % over first, transient and "
+                                    "settled samples)."})
+    ranking.sort(key=lambda r: (-balanced[r["effect"]], r["heldout_rmse_mm"]))
     considered = []
     for pos, r in enumerate(ranking):
-        n = r["effect"]
-        if pos == 0 and r["improvement"] > 0.05:
-            why = "ranked first: largest fall of held-out error"
-        elif r["improvement"] <= 0.02:
-            why = "ranked low: adding it does not lower held-out error (>2 %)"
+        n, sc = r["effect"], balanced[r["effect"]]
+        if pos == 0 and sc > 0.05:
+            why = "ranked first: lowers held-out error the most, in every class of samples"
+        elif sc <= 0.02:
+            why = ("ranked low: lowers held-out error by less than 2 % once sample classes are "
+                   "balanced" + (" (it trades error between classes, standing in for another "
+                                 "effect)" if r["improvement"] > 0.02 else ""))
         else:
-            why = f"ranked {pos + 1}: lowers held-out error by {100 * r['improvement']:.0f} %"
+            why = (f"ranked {pos + 1}: lowers held-out error by {100 * r['improvement']:.0f} % "
+                   f"(class-balanced {100 * sc:.0f} %)")
         considered.append({"effect": n, "rank": pos + 1, "signature_share": round(sig.get(n, 0), 4),
-                           "why": why})
+                           "balanced_score": round(sc, 4), "why": why})
     for n in (model_effects or {}):
         considered.append({"effect": n, "rank": None, "why": "already in the model"})
     doc = {"env": env, "log": log_name, "baseline": {"heldout_rmse_mm": round(b, 4)},

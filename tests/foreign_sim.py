@@ -19,6 +19,7 @@ BASE = 0.034  # base piece (m)
 CONN = 0.0035  # connector to the tip sensor (m)
 C = [10.5, 11.5]  # curvature per bar of chamber pressure (1/m/bar)
 G = [5.0, 2.0]  # gravity curvature at horizontal mount (1/m), per segment
+EI = 2.5e-4  # bending stiffness for the payload moment (N m^2)
 DT, HOLD, REST = 0.5, 6, 35
 
 
@@ -88,17 +89,24 @@ class ForeignRobot:
         return k
 
     def pose(self, kap, payload=0.0):
-        """Tip positions (2, 3) m in the robot frame, gravity along robot -x ... iterated."""
+        """Tip positions (2, 3) m in the robot frame. Gravity along robot +x bends each segment
+        by a curvature; a tip payload adds its moment m g * lever / EI, with the lever taken
+        from the current shape (iterated), so its effect changes with the configuration."""
         gdir = np.array([1.0, 0.0])  # sag direction in the robot's xy plane
-        kg = np.array([G[0] * (1 + 60 * payload), G[1] * (1 + 140 * payload)])
-        pos, R = np.array([0, 0, BASE]), np.eye(3)
-        tips = []
-        for s in range(2):
-            p, r = _pcc(kap[s] + kg[s] * gdir, L[s])
-            pos = pos + R @ p
-            R = R @ r
-            tips.append(pos.copy())
-            pos = pos + R @ np.array([0, 0, CONN])
+        extra = np.zeros(2)
+        for _ in range(4 if payload else 1):
+            pos, R = np.array([0, 0, BASE]), np.eye(3)
+            tips, starts = [], []
+            for s in range(2):
+                starts.append(pos.copy())
+                p, r = _pcc(kap[s] + (G[s] + extra[s]) * gdir, L[s])
+                pos = pos + R @ p
+                R = R @ r
+                tips.append(pos.copy())
+                pos = pos + R @ np.array([0, 0, CONN])
+            if payload:  # lever of the payload (at the distal sensor) about each segment start
+                extra = np.array([payload * 9.81 * max(tips[1][2] - st[2], 0.0) / EI
+                                  for st in starts])
         return np.array(tips)
 
     def run(self, U, seed=0):
@@ -123,7 +131,7 @@ class ForeignRobot:
                 seen = 0.6 * kap + 0.4 * self.kc
                 self.kc = kap + (self.kc - kap) * np.exp(-DT / 0.8)
                 kap = seen
-            out[k] = self.pose(kap, 0.012 if "payload" in self.hidden else 0.0)
+            out[k] = self.pose(kap, 0.008 if "payload" in self.hidden else 0.0)
         return out
 
 

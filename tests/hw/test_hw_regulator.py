@@ -208,7 +208,7 @@ def test_host_watchdog_vents_after_silence_and_rearms(emulator, limits6):
         assert wait_until(lambda: emulator.setpoints_mbar == (0,) * 6, timeout_s=2.0)
         vent = [c for c in emulator.commands("VENT") if c.t_s > t_set][0]
         assert 0.1 <= vent.t_s - t_set < 2.5  # upper bound loose: loaded CI machines
-        assert drv.watchdog_trips == 1
+        assert wait_until(lambda: drv.watchdog_trips == 1, timeout_s=2.0)  # counted after the vent
         drv.set_pressures([0.5] * 6)
         assert emulator.setpoints_mbar == (500,) * 6
 

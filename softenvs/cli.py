@@ -15,7 +15,6 @@ import numpy as np
 
 from .logs import LogError
 
-ENV_IDS = ("SoftPneumatic2Seg-v0", "SoftPneumatic1Seg-v0")
 
 
 class UsageError(Exception):
@@ -27,9 +26,12 @@ def _robot_and_model(env: str, model: str | None):
     from .robots.pneumatic import spec as pspec
     from .sim.simulator import Measurement
 
-    if env not in ENV_IDS:
-        raise UsageError(f"unknown env {env!r}; choose one of {', '.join(ENV_IDS)}")
-    robot = pspec.RobotSpec() if env == "SoftPneumatic2Seg-v0" else pspec.one_segment()
+    from .registration import loop_robot
+
+    try:
+        robot = loop_robot(env)
+    except ValueError as e:
+        raise UsageError(str(e)) from None
     if model is None:
         return robot, {}, None
     doc = load_model(model)

@@ -37,6 +37,7 @@ def test_scene_runs_a_second_of_noisy_commands_without_warnings(scene):
         mujoco.mj_step(m, d)
     assert not d.warning.number.any(), d.warning.number
     assert np.all(np.isfinite(d.qpos))
-    for s in ("base_sensor", "seg1_tip"):
-        assert m.site(s).id >= 0
-    assert m.sensor("seg1_tip_pos").type == mujoco.mjtSensor.mjSENS_FRAMEPOS
+    if scene.parent.name.startswith("soft_pneumatic"):  # the flagship's EM sensor sites
+        for s in ("base_sensor", "seg1_tip"):
+            assert m.site(s).id >= 0
+        assert m.sensor("seg1_tip_pos").type == mujoco.mjtSensor.mjSENS_FRAMEPOS

@@ -2,6 +2,8 @@
 
 from . import (asymmetry, creep, crosstalk, delay, drift, hysteresis, payload,  # noqa: F401
                quantization, stiffening)
-from .base import HOOKS, REGISTRY, Effect, Param, effect_class, register
+from .base import (HOOKS, KIND_REGISTRY, REGISTRY, Effect, Param, effect_class, register,
+                   registry_for)
 
-__all__ = ["Effect", "Param", "REGISTRY", "HOOKS", "register", "effect_class"]
+__all__ = ["Effect", "Param", "REGISTRY", "KIND_REGISTRY", "HOOKS", "register", "registry_for",
+           "effect_class"]

@@ -23,7 +23,11 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-REGISTRY: dict[str, type["Effect"]] = {}
+#: effects by robot kind, then by EFFECTS.md name: each robot folder registers its own
+#: implementations (a DTPM's ``payload`` is not the pneumatic arm's)
+KIND_REGISTRY: dict[str, dict[str, type["Effect"]]] = {}
+#: the flagship's (kind "pneumatic") effects, the registry most code uses
+REGISTRY: dict[str, type["Effect"]] = KIND_REGISTRY.setdefault("pneumatic", {})
 
 HOOKS = ("edit_model", "on_command", "delay_s", "on_apply", "advance", "output", "update_model")
 
@@ -121,15 +125,24 @@ class Effect:
 def register(cls: type[Effect]) -> type[Effect]:
     if not cls.name:
         raise TypeError(f"{cls.__name__} needs a name")
-    REGISTRY[cls.name] = cls
+    for kind in cls.robots:
+        KIND_REGISTRY.setdefault(kind, {})[cls.name] = cls
     return cls
 
 
-def effect_class(name: str) -> type[Effect]:
+def registry_for(kind: str) -> dict[str, type[Effect]]:
+    """The effects a robot kind supports, by name (empty if none registered)."""
+    return KIND_REGISTRY.get(kind, {})
+
+
+def effect_class(name: str, kind: str = "pneumatic") -> type[Effect]:
+    reg = registry_for(kind)
     try:
-        return REGISTRY[name]
+        return reg[name]
     except KeyError:
-        raise ValueError(f"unknown effect {name!r}; known effects: {sorted(REGISTRY)}") from None
+        raise ValueError(f"unknown effect {name!r} for robot kind {kind!r}; known effects: "
+                         f"{sorted(reg)}") from None
 
 
-__all__ = ["Param", "Effect", "REGISTRY", "register", "effect_class", "HOOKS"]
+__all__ = ["Param", "Effect", "REGISTRY", "KIND_REGISTRY", "register", "registry_for",
+           "effect_class", "HOOKS"]

@@ -16,7 +16,7 @@ import gymnasium as gym
 import mujoco
 import numpy as np
 
-from ..effects import REGISTRY, Effect, effect_class
+from ..effects import KIND_REGISTRY, Effect, effect_class, registry_for
 
 BACKEND_PROTOCOL = """What an env needs from its backend (the simulator and every hardware rig provide it):
 
@@ -41,9 +41,10 @@ def parse_effects(effects, robot) -> list[Effect]:
         return []
     if isinstance(effects, str):
         if effects == "all":
-            names = [n for n, c in REGISTRY.items() if robot.kind in c.robots
-                     and (n != "crosstalk" or robot.n_segments > 1)]
-            return [REGISTRY[n](robot) for n in names]
+            reg = registry_for(robot.kind)
+            names = [n for n in reg
+                     if n != "crosstalk" or getattr(robot, "n_segments", 2) > 1]
+            return [reg[n](robot) for n in names]
         effects = [effects]
     if isinstance(effects, dict):
         out = []
@@ -64,10 +65,12 @@ def parse_effects(effects, robot) -> list[Effect]:
 
 
 def _make(name: str, robot, params: dict) -> Effect:
-    cls = effect_class(name)
-    if robot.kind not in cls.robots:
-        raise ValueError(f"effect {name!r} is not available for robot {robot.name!r}")
-    return cls(robot, **params)
+    if name not in registry_for(robot.kind):
+        if not any(name in reg for reg in KIND_REGISTRY.values()):
+            effect_class(name, robot.kind)  # raises "unknown effect ..."
+        raise ValueError(f"effect {name!r} is not available for robot {robot.name!r}; it "
+                         f"supports {sorted(registry_for(robot.kind))}")
+    return effect_class(name, robot.kind)(robot, **params)
 
 
 class SoftRobotEnv(gym.Env):

@@ -111,6 +111,11 @@ class SoftPneumaticEnv(SoftRobotEnv):
         self.observation_space = spaces.Box(lo, -lo, dtype=np.float64)
         self.goal = np.zeros(3)
 
+    @classmethod
+    def loop_robot(cls, n_segments: int = 2, **_) -> pspec.RobotSpec:
+        """The nominal robot of this env for the measurement loop (softenvs.registration)."""
+        return _robot_for(n_segments, None, None)
+
     def _sample_goal(self) -> np.ndarray:
         """A reachable distal-tip target: the nominal robot's tip for random pressures."""
         p = self.np_random.uniform(0.0, self.robot.p_max, self.robot.n_chambers)

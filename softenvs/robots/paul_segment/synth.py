@@ -1,0 +1,91 @@
+"""Synthetic PAUL logs following the seed's data protocol (seed 001, section 3.4).
+
+Per sample point: (1) a random combination of inflation times in [0, 1000] ms in 50 ms steps,
+never repeated; (2) full deflation first (all exhaust valves open 1000 ms; "the segment was
+completely deflated to avoid hysteresis effects"), then the inflation; (3) after each command's
+hold the tip position (camera, mm) and the three cord voltages (V) are recorded. The seed takes
+about 5 s per point: here 2.5 s hold after the deflation and 2.5 s after the inflation.
+
+Rows: two per point (deflation, inflation). ``t_s`` is when the row's command is sent, the
+measured columns are read at the end of its hold (``t_s + hold_s``, in the sidecar), because a
+valve command needs up to 1 s of air flow before the body settles.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from ...logs import FORMAT, Log
+from .env import PaulSegmentEnv
+
+ENV_ID = "PaulSegment-v0"
+UNITS = {"t_s": "s", "u": "ms (signed valve time: > 0 inlet, < 0 exhaust)",
+         "positions": "mm", "v": "V"}
+
+
+@dataclass
+class PaulLog(Log):
+    """A softenvs.logs.Log whose commands are valve times (ms), plus the cord voltages.
+
+    t (N,) s; u (N, 3) ms; pos {"tip": (N, 3) mm, base frame}; volts (N, 3) V; meta.
+    """
+
+    volts: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+
+    def save(self, path) -> Path:
+        """CSV ``t_s, u1..u3 (ms), tip_{x,y,z}_mm, v1_V..v3_V`` and a JSON sidecar."""
+        path = Path(path)
+        if path.suffix != ".csv":
+            path = path.with_suffix(".csv")
+        path.parent.mkdir(parents=True, exist_ok=True)
+        header = (["t_s", "u1", "u2", "u3"] + [f"tip_{a}_mm" for a in "xyz"]
+                  + ["v1_V", "v2_V", "v3_V"])
+        rows = np.column_stack([self.t, self.u, self.pos["tip"], self.volts])
+        with path.open("w", newline="") as f:
+            w = csv.writer(f)
+            w.writerow(header)
+            for row in rows:
+                w.writerow([f"{v:.6f}" for v in row])
+        meta = {"format": FORMAT, "units": UNITS, "roles": self.roles,
+                **{k: v for k, v in self.meta.items() if k not in ("roles", "units")}}
+        path.with_suffix(".json").write_text(json.dumps(meta, indent=2))
+        return path
+
+
+def synth(n_commands: int, seed: int, effects=None, hold_s: float = 2.5,
+          noise: bool = True) -> PaulLog:
+    """A log of ``n_commands`` protocol points (2 rows each) from PaulSegment-v0.
+
+    effects: as for the env (the hidden effects of the synthetic robot). hold_s: hold after each
+    command (s), >= 1 s. noise: camera (0.5 mm) and INA (5 mV) noise. Same arguments, same log.
+    """
+    n = int(n_commands)
+    if n != n_commands or n < 1:
+        raise ValueError(f"n_commands must be a positive integer, got {n_commands!r}")
+    if n > 21 ** 3:
+        raise ValueError(f"n_commands {n} exceeds the {21 ** 3} distinct 50 ms combinations")
+    env = PaulSegmentEnv(effects=effects, settle_time=hold_s, noise=noise)
+    rng = np.random.default_rng(seed)
+    combos = rng.choice(21 ** 3, size=n, replace=False)
+    times = np.stack([combos // 441, (combos // 21) % 21, combos % 21], axis=1) * 50.0
+    env.reset(seed=int(seed))
+    deflate = np.full(3, -env.robot.t_max_ms)
+    t, u, tip, volts = [], [], [], []
+    for k in range(n):
+        for cmd in (deflate, times[k]):
+            t.append(env.sim.t)
+            obs, *_ = env.step(cmd)
+            u.append(cmd)
+            volts.append(obs[:3])
+            tip.append(obs[3:6] * 1e3)
+    meta = {"env": ENV_ID, "source": f"synth(n_commands={n}, seed={seed}, effects={effects!r})",
+            "units": UNITS, "hold_s": hold_s, "measured_at": "t_s + hold_s (end of the hold)",
+            "protocol": "seed 001: full deflation, then unique inflation times on a 50 ms grid",
+            "effects": [e.name for e in env.sim.effects]}
+    env.close()
+    return PaulLog(np.array(t), np.array(u), {"tip": np.array(tip)}, meta, np.array(volts))

@@ -1,0 +1,143 @@
+"""Gymnasium environment of the sensorized trunk-like arm of seed 003 (``TrunkArm-v0``)."""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+from gymnasium import spaces
+
+from ...envs.base import SoftRobotEnv, parse_effects
+from . import spec as tspec
+from .sim import TrunkSimulator
+
+
+class TrunkArmEnv(SoftRobotEnv):
+    """Reach a target with the tip of a hanging, sensorized three-segment soft arm (seed 003).
+
+    Three extensible segments (110/100/90 mm, radii 14/12.5/11 mm) hang from the base, each with
+    four fluidic actuators in a cross (12 in all), a kirigami piezoresistive strip over every
+    actuator read through a voltage divider (Vcc = 9 V, R2 = 7.5 MOhm) and a motion-capture frame
+    {S_i} at every segment's end. The model and its parameters: ``softenvs.robots.trunk_arm.spec``.
+
+    **Action** (Box, float32): actuator pressures in kPa, ``[0, p_max]`` (default 120 kPa).
+
+    | index | actuator | unit |
+    |---|---|---|
+    | 4i+0..4i+3 | segment S(i+1), actuators 1-4 (at +x, +y, -x, -y of {S_i}; inflating them bends the segment towards -x, -y, +x, +y) | kPa |
+
+    Out-of-range actions are clipped with a warning (``invalid_action="raise"`` raises);
+    NaN/inf or a wrong shape raises ``ValueError``: an observation is never NaN.
+
+    **Observation** (Box, float64), in the base frame {S_0} (z along the hanging axis):
+
+    | index | quantity | unit |
+    |---|---|---|
+    | 7i+0..7i+2 | position of frame {S_(i+1)} (end of segment i+1), i = 0..2 | m |
+    | 7i+3..7i+6 | orientation of {S_(i+1)}, quaternion (w, x, y, z) | 1 |
+    | 21..32 | divider voltage of strips 1-12 (strip 4i+j over actuator j of segment i+1) | V |
+    | 33..35 | current target of the tip {S_3} | m |
+
+    Positions carry the motion-capture noise (0.1 mm) and voltages the DAQ noise (2 mV) unless
+    ``noise=False``.
+
+    **Reward**: minus the distance of {S_3} to the target (m); ``info["reward_distance"]`` holds
+    the same term. **Episode end**: never terminates; ``TimeLimit`` truncates after
+    ``max_episode_steps`` (50). ``info["is_success"]`` is distance < ``success_tolerance`` (m).
+
+    **Arguments**: ``step_mode`` "quasistatic" (default: the command is held for
+    ``settle_time`` = 2.0 s of sensor evolution, then the static equilibrium) or "dynamic"
+    (``control_period`` = 0.05 s of 1 ms implicit physics per step; the arm swings after steps);
+    ``effects``: None | "all" | [names] | {name: {param: value}}, names of shared/EFFECTS.md
+    available for this robot: ``sensor_nonlinearity``, ``dynamics`` (with ``dynamics`` the
+    quasi-static step time-steps the physics through ``settle_time``, so the returned pose is
+    not an equilibrium); ``n_links``: links per segment; ``robot``: a ``RobotSpec``;
+    ``noise``: add measurement noise; ``render_mode``: "rgb_array".
+
+    **Info**: ``reward_distance``, ``is_success``, ``configuration_m`` (3, 3): q_i = (Delta_x,
+    Delta_y, delta_L) in m by the seed's Algorithm 1 on the noise-free frames,
+    ``strip_length_m`` (12,), ``strip_resistance_ohm`` (12,), ``applied_pressure_kpa`` (after
+    effects), ``commanded_pressure_kpa``, ``effect_states``, ``time_s``.
+
+    **Version history**: v0, first release.
+    """
+
+    def __init__(self, step_mode: str = "quasistatic", effects=None, settle_time: float = 2.0,
+                 control_period: float = 0.05, n_links: int | None = None, robot=None,
+                 noise: bool = True, success_tolerance: float = 5e-3,
+                 render_mode: str | None = None, invalid_action: str = "clip"):
+        robot = robot if robot is not None else tspec.RobotSpec()
+        if n_links is not None:
+            if int(n_links) < 1:
+                raise ValueError(f"n_links must be >= 1, got {n_links}")
+            robot = robot.replace(n_links=int(n_links))
+        sim = TrunkSimulator(robot, parse_effects(effects, robot))
+        super().__init__(sim, step_mode, settle_time, control_period, render_mode,
+                         invalid_action=invalid_action)
+        self.robot = robot
+        self.noise = bool(noise)
+        self.success_tolerance = float(success_tolerance)
+        self._goal_sim = TrunkSimulator(robot, [])
+        self.action_space = spaces.Box(0.0, robot.p_max, (robot.n_chambers,), np.float32)
+        n = robot.n_segments
+        lo = np.concatenate([np.r_[np.full(3, -np.inf), -np.ones(4)]] * n
+                            + [np.zeros(robot.n_chambers), np.full(3, -np.inf)])
+        hi = np.concatenate([np.r_[np.full(3, np.inf), np.ones(4)]] * n
+                            + [np.full(robot.n_chambers, 9.0), np.full(3, np.inf)])
+        self.observation_space = spaces.Box(lo, hi, dtype=np.float64)
+        self.goal = np.zeros(3)
+
+    def _sample_goal(self) -> np.ndarray:
+        """A reachable tip target: the nominal arm's tip for random pressures."""
+        p = self.np_random.uniform(0.0, self.robot.p_max, self.robot.n_chambers)
+        self._goal_sim.reset()
+        self._goal_sim.command(p)
+        self._goal_sim.solve_static()
+        return self._goal_sim.tip_poses()[0][-1].copy()
+
+    def _get_obs(self, noisy: bool) -> np.ndarray:
+        pos, rot = self.sim.tip_poses()
+        self._last_pos = pos
+        if noisy and self.noise and self.sim.measurement.noise_m > 0:
+            pos = pos + self.sim.rng.normal(0.0, self.sim.measurement.noise_m, pos.shape)
+        parts = []
+        for i in range(len(pos)):
+            q = np.zeros(4)
+            mujoco.mju_mat2Quat(q, rot[i].reshape(-1))
+            parts += [pos[i], q]
+        V = np.clip(self.sim.voltages(noise=noisy and self.noise), 0.0, 9.0)
+        return np.concatenate(parts + [V, self.goal])
+
+    def _reward(self):
+        dist = float(np.linalg.norm(self._last_pos[-1] - self.goal))
+        return -dist, {"reward_distance": -dist, "is_success": dist < self.success_tolerance}
+
+    def _info(self) -> dict:
+        return {"configuration_m": self.sim.configuration(),
+                "strip_length_m": self.sim.strip_lengths(),
+                "strip_resistance_ohm": self.sim.resistance.copy(),
+                "applied_pressure_kpa": self.sim.effective().copy(),
+                "commanded_pressure_kpa": self.sim.commanded.copy(),
+                "effect_states": self.sim.effect_states(), "time_s": self.sim.t}
+
+    def reset(self, *, seed=None, options=None):
+        self._reset_backend(seed)
+        self.goal = self._sample_goal()
+        self.sim.solve_static()
+        obs = self._get_obs(noisy=True)
+        _, terms = self._reward()
+        return obs, {**terms, **self._info()}
+
+    def _advance_backend(self, a: np.ndarray) -> None:
+        if self.step_mode == "quasistatic":
+            self.sim.command(a)
+            self.sim.advance(self.settle_time)
+            self.sim.solve_static()
+        else:
+            self.sim.step_dynamic(a, self.control_period)
+
+    def step(self, action):
+        a = self._check_action(action)
+        self._advance_backend(a)
+        obs = self._get_obs(noisy=True)
+        reward, terms = self._reward()
+        return obs, reward, False, False, {**terms, **self._info()}

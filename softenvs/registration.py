@@ -7,6 +7,9 @@ import gymnasium as gym
 ENVS = {
     "SoftPneumatic2Seg-v0": ("softenvs.robots.pneumatic.env:SoftPneumaticEnv", {"n_segments": 2}),
     "SoftPneumatic1Seg-v0": ("softenvs.robots.pneumatic.env:SoftPneumaticEnv", {"n_segments": 1}),
+    "PaulSegment-v0": ("softenvs.robots.paul_segment.env:PaulSegmentEnv", {}),
+    "FiberSPA-v0": ("softenvs.robots.fiber_spa.env:FiberSPAEnv", {}),
+    "TrunkArm-v0": ("softenvs.robots.trunk_arm.env:TrunkArmEnv", {}),
 }
 
 

@@ -36,7 +36,9 @@ class SegmentSpec:
     moment_arm: distance from the neutral axis to the chamber's area centroid (m). mass: mass of
     the elastomer and the tubes running through it (kg). chamber_angle0: angle of chamber 1 about
     the segment axis (rad), chambers follow at +120 deg and +240 deg. damping: hinge damping
-    (N m s/rad), used by dynamic stepping only.
+    (N m s/rad), used by dynamic stepping only. chamber_offsets: nominal rotation of chambers
+    1-3 away from that even spacing (rad), e.g. seed 004's measured 132 deg separation of the
+    bending planes is (0, +12 deg, -12 deg); (0, 0, 0) for the flagship.
     """
 
     length: float = 0.022
@@ -47,6 +49,14 @@ class SegmentSpec:
     chamber_angle0: float = 0.0
     damping: float = 1.0e-3
     radius: float = 0.006
+    chamber_offsets: tuple = (0.0, 0.0, 0.0)
+
+    def __post_init__(self):
+        off = tuple(float(x) for x in self.chamber_offsets)  # a model file gives a list
+        if len(off) != 3 or not all(math.isfinite(x) for x in off):
+            raise ValueError(f"chamber_offsets must be 3 finite angles (rad), got "
+                             f"{self.chamber_offsets!r}")
+        object.__setattr__(self, "chamber_offsets", off)
 
 
 @dataclass
@@ -131,7 +141,9 @@ class RobotSpec:
     def chamber_directions(self, seg: int, angle_offsets=None) -> np.ndarray:
         """Unit vectors (3, 2) from the axis toward each chamber of segment ``seg``."""
         a0 = self.segments[seg].chamber_angle0
-        off = np.zeros(3) if angle_offsets is None else np.asarray(angle_offsets, float)
+        off = np.asarray(self.segments[seg].chamber_offsets, float)
+        if angle_offsets is not None:
+            off = off + np.asarray(angle_offsets, float)
         ang = a0 + np.arange(3) * 2 * math.pi / 3 + off
         return np.stack([np.cos(ang), np.sin(ang)], axis=1)
 

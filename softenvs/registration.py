@@ -10,6 +10,7 @@ ENVS = {
     "PaulSegment-v0": ("softenvs.robots.paul_segment.env:PaulSegmentEnv", {}),
     "FiberSPA-v0": ("softenvs.robots.fiber_spa.env:FiberSPAEnv", {}),
     "TrunkArm-v0": ("softenvs.robots.trunk_arm.env:TrunkArmEnv", {}),
+    "ScissorDTPM-v0": ("softenvs.robots.scissor_dtpm.env:ScissorDTPMEnv", {}),
 }
 
 

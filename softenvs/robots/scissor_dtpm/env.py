@@ -1,0 +1,140 @@
+"""Gymnasium environment of the 2-DOF deployable scissor manipulator (seed 002)."""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+from gymnasium import spaces
+
+from ...envs.base import SoftRobotEnv, parse_effects
+from . import effects as _effects  # noqa: F401  (registers the "dtpm" effects)
+from . import kinematics as K
+from . import spec as dspec
+from .sim import LOAD_RANGE_KG, Measurement, ScissorSim
+
+
+class ScissorDTPMEnv(SoftRobotEnv):
+    """Reach a target with the moving platform of the scissor DTPM (seed 002), ``ScissorDTPM-v0``.
+
+    Two scissor limbs (l0 = 114 mm, l1 = 182 mm, n = 14, m = 5) stand up from the fixed platform;
+    two servos at A1, A2 set the angles theta1, theta2 of the first links; the moving platform
+    translates in the vertical XY plane (gravity along -Y) and carries a gravity sensor.
+
+    **Action** (Box, float32): servo PWM commands in microseconds, ``[1100, 1700]``; eq. (8):
+    theta = (1750 - pwm) / 10 deg, so 1100 us is 65 deg (deployed) and 1700 us is 5 deg (folded).
+
+    | index | servo | unit |
+    |---|---|---|
+    | 0 | theta1 at A1 (link angle from -X) | us |
+    | 1 | theta2 at A2 (link angle from +X) | us |
+
+    Out-of-range actions are clipped with a warning (``invalid_action="raise"`` raises);
+    NaN/inf or a wrong shape raises ``ValueError``: an observation is never NaN.
+
+    **Observation** (Box, float64), frame {B} (origin A1, X along A1A2, Y up):
+
+    | index | quantity | unit |
+    |---|---|---|
+    | 0-1 | platform midpoint (X, Y), motion capture | m |
+    | 2-3 | servo encoder angles theta1, theta2 | rad |
+    | 4 | gravity sensor: load on the platform | kg (sensor range 0-0.35) |
+    | 5-6 | target (X, Y) of the platform midpoint | m |
+
+    **Reward**: minus the platform's distance to the target (m); ``info["reward_distance"]``.
+    **Episode end**: never terminates; ``TimeLimit`` truncates after 50 steps.
+    ``info["is_success"]``: distance < ``success_tolerance`` (default 5 mm).
+
+    **Arguments**: ``step_mode`` "quasistatic" (default: the command is applied, ``settle_time``
+    = 2 s pass, the servo-held static equilibrium under gravity and load is returned, by a
+    Newton solve of the closed-loop mechanism) or "dynamic" (``control_period`` = 0.05 s of
+    0.5 ms implicit MuJoCo steps, servo set points slewing at 5 rad/s; ``compliance`` is
+    quasi-static only and raises ValueError here); ``effects``: None | "all" | [names] | {name: {param: value}}
+    among ``clearance``, ``compliance``, ``payload``, ``quantization`` (shared/EFFECTS.md);
+    ``robot``: a ``spec.RobotSpec``; ``noise``: motion-capture (0.1 mm) and load-sensor (0.5 g)
+    noise on observations; ``render_mode``: "rgb_array"; ``invalid_action``: "clip" | "raise".
+
+    **Info**: ``reward_distance``, ``is_success``, ``commanded_pwm`` (us),
+    ``servo_target_rad`` (after the encoder grid), ``link_angle_rad`` (after the play),
+    ``platform_true_m`` (noise-free), ``analytic_platform_m`` (eq. (1)-(3) at the commanded
+    angles), ``load_kg`` (noise-free reading), ``effect_states``, ``time_s``.
+
+    **Version history**: v0, first release.
+    """
+
+    def __init__(self, step_mode: str = "quasistatic", effects=None, settle_time: float = 2.0,
+                 control_period: float = 0.05, robot: dspec.RobotSpec | None = None,
+                 noise: bool = True, success_tolerance: float = 5e-3,
+                 render_mode: str | None = None, invalid_action: str = "clip"):
+        robot = robot if robot is not None else dspec.RobotSpec()
+        effs = parse_effects(effects, robot)
+        if step_mode == "dynamic" and any(e.name == "compliance" for e in effs):
+            raise ValueError("compliance is quasi-static only in ScissorDTPM-v0 (the flexible "
+                             "links' time-stepped dynamics is not reliable yet); use "
+                             "step_mode='quasistatic' or drop compliance")
+        sim = ScissorSim(robot, effs, Measurement())
+        super().__init__(sim, step_mode, settle_time, control_period, render_mode,
+                         invalid_action=invalid_action)
+        self.robot = robot
+        self.noise = bool(noise)
+        self.success_tolerance = float(success_tolerance)
+        self.action_space = spaces.Box(float(K.PWM_MIN), float(K.PWM_MAX), (2,), np.float32)
+        lo = np.array([-np.inf, -np.inf, -np.pi, -np.pi, LOAD_RANGE_KG[0], -np.inf, -np.inf])
+        hi = np.array([np.inf, np.inf, np.pi, np.pi, LOAD_RANGE_KG[1], np.inf, np.inf])
+        self.observation_space = spaces.Box(lo, hi, dtype=np.float64)
+        self.goal = np.zeros(2)
+        self._pos = np.zeros(2)
+
+    def _check_action(self, action) -> np.ndarray:
+        a = np.asarray(action, dtype=float).reshape(-1)
+        if a.shape != self.action_space.shape:
+            raise ValueError(f"action must have shape {self.action_space.shape}, got {a.shape}")
+        if not np.all(np.isfinite(a)):
+            raise ValueError(f"action contains NaN or inf: {a}")
+        lo, hi = self.action_space.low, self.action_space.high
+        if np.any(a < lo) or np.any(a > hi):
+            if self.invalid_action == "raise":
+                raise ValueError(f"action {a} outside [{lo[0]:.0f}, {hi[0]:.0f}] us")
+            if not self._warned_clip:
+                warnings.warn(f"action outside [{lo[0]:.0f}, {hi[0]:.0f}] us clipped "
+                              "(warned once per env)", stacklevel=3)
+                self._warned_clip = True
+            a = np.clip(a, lo, hi)
+        return a
+
+    def _sample_goal(self) -> np.ndarray:
+        """A reachable target: the analytic platform midpoint for random PWM commands."""
+        pwm = self.np_random.uniform(K.PWM_MIN, K.PWM_MAX, 2)
+        return K.forward_kinematics(*K.pwm_to_angle(pwm), point="center")
+
+    def _get_obs(self) -> np.ndarray:
+        pos, enc, load = self.sim.observe(noise=self.noise)
+        self._pos = pos
+        return np.concatenate([pos, enc, [load], self.goal]).astype(np.float64)
+
+    def _reward(self):
+        dist = float(np.linalg.norm(self._pos - self.goal))
+        return -dist, {"reward_distance": -dist, "is_success": dist < self.success_tolerance}
+
+    def _info(self) -> dict:
+        s = self.sim
+        return {"commanded_pwm": s.commanded.copy(), "servo_target_rad": s.target.copy(),
+                "link_angle_rad": s.link_angles(), "platform_true_m": s.platform_position(),
+                "analytic_platform_m": K.forward_kinematics(*K.pwm_to_angle(s.commanded),
+                                                            point="center"),
+                "load_kg": s.load_reading(), "effect_states": s.effect_states(),
+                "time_s": s.t}
+
+    def reset(self, *, seed=None, options=None):
+        self._reset_backend(seed)
+        self.goal = self._sample_goal()
+        obs = self._get_obs()
+        _, terms = self._reward()
+        return obs, {**terms, **self._info()}
+
+    def step(self, action):
+        a = self._check_action(action)
+        self._advance_backend(a)
+        obs = self._get_obs()
+        reward, terms = self._reward()
+        return obs, reward, False, False, {**terms, **self._info()}

@@ -1,0 +1,146 @@
+"""The Gymnasium contract of ScissorDTPM-v0."""
+
+import warnings
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+
+import softenvs  # noqa: F401  (registers the envs)
+from softenvs.effects import registry_for
+
+ID = "ScissorDTPM-v0"
+
+
+@pytest.mark.parametrize("mode", ["quasistatic", "dynamic"])
+def test_gymnasium_and_sb3_check_env(mode):
+    from stable_baselines3.common.env_checker import check_env as sb3_check
+
+    effects = "all" if mode == "quasistatic" else ["clearance", "payload", "quantization"]
+    env = gym.make(ID, step_mode=mode, effects=effects)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        check_env(env.unwrapped, skip_render_check=True)
+        sb3_check(env.unwrapped, warn=False)
+    assert env.action_space.shape == (2,) and env.observation_space.shape == (7,)
+
+
+def _rollout(seed, n=4):
+    env = gym.make(ID, effects="all")
+    obs, _ = env.reset(seed=seed)
+    env.action_space.seed(seed)
+    out = [obs]
+    for _ in range(n):
+        out.append(env.step(env.action_space.sample())[0])
+    return np.array(out)
+
+
+def test_seed_fixes_trajectory_and_different_seed_differs():
+    a, b, c = _rollout(3), _rollout(3), _rollout(4)
+    np.testing.assert_array_equal(a, b)
+    assert not np.allclose(a, c)
+
+
+def test_observation_reward_and_info():
+    env = gym.make(ID, effects={"payload": {"mass_kg": 0.2}}, noise=False)
+    obs, _ = env.reset(seed=0)
+    obs, r, term, trunc, info = env.step(np.array([1400, 1400], np.float32))
+    assert r == pytest.approx(-np.linalg.norm(obs[:2] - obs[5:7]))
+    assert obs[4] == pytest.approx(0.2)  # the gravity sensor reads the payload (kg)
+    np.testing.assert_allclose(obs[2:4], np.deg2rad(35.0), atol=1e-3)  # encoders (rad)
+    assert set(info) >= {"commanded_pwm", "link_angle_rad", "analytic_platform_m",
+                         "platform_true_m", "effect_states", "is_success", "time_s"}
+    assert info["time_s"] == pytest.approx(2.0)  # one 2 s settle since reset
+    assert not term and not trunc
+
+
+def test_bad_actions():
+    env = gym.make(ID).unwrapped
+    env.reset(seed=0)
+    for bad in ([np.nan, 1400], [np.inf, 1400], [1400], [1400, 1400, 1400]):
+        with pytest.raises(ValueError):
+            env.step(np.array(bad, float))
+    with pytest.warns(UserWarning, match="clipped"):
+        obs, *_, info = env.step(np.array([900.0, 2000.0]))
+    assert np.all(np.isfinite(obs))
+    np.testing.assert_allclose(info["commanded_pwm"], [1100, 1700])
+    strict = gym.make(ID, invalid_action="raise").unwrapped
+    strict.reset(seed=0)
+    with pytest.raises(ValueError):
+        strict.step(np.array([1000.0, 1400.0]))
+
+
+def test_effect_configuration_forms():
+    assert gym.make(ID).unwrapped.sim.effects == []
+    names = {e.name for e in gym.make(ID, effects="all").unwrapped.sim.effects}
+    assert names == set(registry_for("dtpm")) == {"clearance", "compliance", "payload",
+                                                  "quantization"}
+    e = gym.make(ID, effects={"compliance": {"EI_Nm2": 30.0}}).unwrapped.sim.effects
+    assert e[0].name == "compliance" and float(e[0]["EI_Nm2"]) == 30.0
+    with pytest.raises(ValueError, match="not available"):
+        gym.make(ID, effects=["creep"])
+    with pytest.raises(ValueError, match="outside"):
+        gym.make(ID, effects={"payload": {"mass_kg": 1.0}})
+
+
+def test_make_vec():
+    envs = gym.make_vec(ID, num_envs=2, vectorization_mode="sync")
+    obs, _ = envs.reset(seed=0)
+    assert obs.shape == (2, 7)
+    obs, r, *_ = envs.step(envs.action_space.sample())
+    assert r.shape == (2,)
+    envs.close()
+
+
+@pytest.mark.parametrize("effects", [None, {"payload": {"mass_kg": 0.3}, "quantization": {}}],
+                         ids=["nominal", "payload+quantization"])
+def test_dynamic_with_control_period_equal_settle_time_matches_quasistatic(effects):
+    qs = gym.make(ID, effects=effects, noise=False).unwrapped
+    dy = gym.make(ID, effects=effects, noise=False, step_mode="dynamic",
+                  control_period=2.0).unwrapped
+    qs.reset(seed=0)
+    dy.reset(seed=0)
+    for pwm in ([1650, 1600], [1150, 1300]):
+        a = np.array(pwm, np.float32)
+        p_qs = qs.step(a)[4]["platform_true_m"]
+        p_dy = dy.step(a)[4]["platform_true_m"]
+        assert np.linalg.norm(p_qs - p_dy) < 1e-3  # within 1 mm over a 1.3 m workspace
+
+
+def test_compliance_is_refused_in_dynamic_mode():
+    with pytest.raises(ValueError, match="quasi-static only"):
+        gym.make(ID, step_mode="dynamic", effects=["compliance"])
+
+
+def test_dynamic_clearance_settles_on_the_loaded_face_like_the_static_solve():
+    eff = {"clearance": {"friction_Nm": 0.5}, "payload": {"mass_kg": 0.3}}
+    qs = gym.make(ID, effects=eff, noise=False).unwrapped
+    dy = gym.make(ID, effects=eff, noise=False, step_mode="dynamic", control_period=2.0).unwrapped
+    qs.reset(seed=0)
+    dy.reset(seed=0)
+    a = np.array([1600, 1500], np.float32)
+    iq, idy = qs.step(a)[4], dy.step(a)[4]
+    np.testing.assert_allclose(idy["effect_states"]["clearance"]["play_rad"],
+                               iq["effect_states"]["clearance"]["play_rad"], atol=1e-3)
+    assert np.linalg.norm(iq["platform_true_m"] - idy["platform_true_m"]) < 2e-3
+
+
+def _gl_available():
+    try:
+        import mujoco
+
+        r = mujoco.Renderer(mujoco.MjModel.from_xml_string("<mujoco/>"), 8, 8)
+        r.close()
+        return True
+    except Exception:
+        return False
+
+
+@pytest.mark.skipif(not _gl_available(), reason="no OpenGL (EGL/OSMesa) on this machine")
+def test_render_rgb_array():
+    env = gym.make(ID, render_mode="rgb_array")
+    env.reset(seed=0)
+    img = env.render()
+    assert img.shape == (360, 480, 3) and img.std() > 5
+    env.close()

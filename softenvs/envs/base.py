@@ -77,6 +77,8 @@ class SoftRobotEnv(gym.Env):
     """Common backend plumbing. Subclasses set the spaces and the task."""
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 20}
+    #: unit of the action, for messages (subclasses: "kPa", "ms", "us")
+    action_unit = "bar"
 
     def __init__(self, sim, step_mode: str = "quasistatic", settle_time: float = 2.0,
                  control_period: float = 0.05, render_mode: str | None = None,
@@ -119,11 +121,12 @@ class SoftRobotEnv(gym.Env):
         if not np.all(np.isfinite(a)):
             raise ValueError(f"action contains NaN or inf: {a}")
         lo, hi = self.action_space.low, self.action_space.high
+        u = self.action_unit
         if np.any(a < lo) or np.any(a > hi):
             if self.invalid_action == "raise":
-                raise ValueError(f"action {a} outside [{lo}, {hi}] bar")
+                raise ValueError(f"action {a} outside [{lo.min():g}, {hi.max():g}] {u}")
             if not self._warned_clip:
-                warnings.warn(f"action outside [{lo.min()}, {hi.max()}] bar clipped "
+                warnings.warn(f"action outside [{lo.min():g}, {hi.max():g}] {u} clipped "
                               "(warned once per env)", stacklevel=3)
                 self._warned_clip = True
             a = np.clip(a, lo, hi)

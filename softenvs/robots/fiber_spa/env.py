@@ -133,6 +133,9 @@ class FiberSPAEnv(SoftPneumaticEnv):
                                             dtype=np.float64)
         self.goal = np.array([0.0, 0.0, 1.0])
 
+    #: seed 004's effect parameters, used by ``softenvs synth --env FiberSPA-v0 --effects ...``
+    loop_effect_defaults = fspec.EFFECT_DEFAULTS
+
     @classmethod
     def loop_robot(cls, **_) -> "fspec.RobotSpec":
         """The nominal robot of this env for the measurement loop (softenvs.registration)."""

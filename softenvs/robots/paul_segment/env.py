@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import warnings
 
 import numpy as np
 from gymnasium import spaces
@@ -69,6 +68,8 @@ class PaulSegmentEnv(SoftRobotEnv):
     **Version history**: v0, first release.
     """
 
+    action_unit = "ms"
+
     def __init__(self, step_mode: str = "quasistatic", effects=None, settle_time: float = 2.0,
                  control_period: float = 0.05, n_links: int | None = None, robot=None,
                  noise: bool = True, success_tolerance: float = 5e-3,
@@ -97,23 +98,6 @@ class PaulSegmentEnv(SoftRobotEnv):
         hi = np.r_[np.full(3, v), np.full(6, np.inf)]
         self.observation_space = spaces.Box(lo, hi, dtype=np.float64)
         self.goal = np.zeros(3)
-
-    def _check_action(self, action) -> np.ndarray:
-        a = np.asarray(action, dtype=float).reshape(-1)
-        if a.shape != self.action_space.shape:
-            raise ValueError(f"action must have shape {self.action_space.shape}, got {a.shape}")
-        if not np.all(np.isfinite(a)):
-            raise ValueError(f"action contains NaN or inf: {a}")
-        t = self.robot.t_max_ms
-        if np.any(np.abs(a) > t):
-            if self.invalid_action == "raise":
-                raise ValueError(f"action {a} outside [-{t}, {t}] ms")
-            if not self._warned_clip:
-                warnings.warn(f"valve times outside [-{t}, {t}] ms clipped (warned once per "
-                              "env)", stacklevel=3)
-                self._warned_clip = True
-            a = np.clip(a, -t, t)
-        return a
 
     def _advance_backend(self, a: np.ndarray) -> None:
         if self.step_mode == "quasistatic":

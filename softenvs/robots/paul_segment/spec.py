@@ -32,6 +32,7 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 
+from ..menagerie import new_spec
 from .pneumatics import BAR, PneumaticSpec
 
 
@@ -215,19 +216,7 @@ def build_spec(robot: RobotSpec, opts: ModelOptions | None = None, *,
     scene: add a light, a floor (no contacts) and the "side" camera, as scene.xml does.
     """
     opts = opts or ModelOptions.nominal(robot)
-    spec = mujoco.MjSpec()
-    spec.modelname = robot.name
-    spec.option.timestep = robot.timestep
-    spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
-    spec.compiler.degree = False
-    spec.option.disableflags |= mujoco.mjtDisableBit.mjDSBL_CONTACT
-
-    vis = spec.add_default("visual", spec.default)
-    vis.geom.contype = 0
-    vis.geom.conaffinity = 0
-    vis.geom.group = 1
-    vis.geom.density = 0
-    vis.geom.mass = 0
+    spec, vis = new_spec(robot.name, robot.timestep)
 
     if scene:
         add_scene(spec)

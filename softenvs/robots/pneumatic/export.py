@@ -7,24 +7,12 @@ XML a person opens in MuJoCo's viewer is the model the package simulates.
 
 from __future__ import annotations
 
-import sys
 from pathlib import Path
 
+from ..menagerie import ROOT, main, scene_xml, write_folder
 from . import spec as pspec
 
-ROOT = Path(__file__).resolve().parents[3] / "models_xml"
 
-SCENE = """<mujoco model="{name} scene">
-  <!-- Only includes the robot and adds a light, a floor (no contacts) and a side camera. -->
-  <include file="robot.xml"/>
-  <worldbody>
-    <light name="key" pos="0.05 -0.3 0.3" dir="-0.1 1 -1"/>
-    <geom name="floor" type="plane" size="0.3 0.3 0.01" pos="0 0 -0.08" rgba="0.85 0.85 0.85 1"
-          contype="0" conaffinity="0"/>
-    <camera name="side" pos="0.045 -0.22 0" xyaxes="1 0 0 0 0 1"/>
-  </worldbody>
-</mujoco>
-"""
 
 
 def robots() -> dict[str, pspec.RobotSpec]:
@@ -38,14 +26,10 @@ def robot_xml(robot: pspec.RobotSpec) -> str:
 def write(root: Path = ROOT) -> list[Path]:
     out = []
     for name, robot in robots().items():
-        d = root / name
-        d.mkdir(parents=True, exist_ok=True)
-        (d / "robot.xml").write_text(robot_xml(robot))
-        (d / "scene.xml").write_text(SCENE.format(name=name))
-        out += [d / "robot.xml", d / "scene.xml"]
+        scene = scene_xml(name, "0.05 -0.3 0.3|-0.1 1 -1", "0.3 0.3 0.01", "-0.08", "0.045 -0.22 0")
+        out += write_folder(root, name, robot_xml(robot), scene)
     return out
 
 
 if __name__ == "__main__":
-    for p in write(Path(sys.argv[1]) if len(sys.argv) > 1 else ROOT):
-        print(p)
+    main(write)

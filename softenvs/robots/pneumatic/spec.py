@@ -24,6 +24,8 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 
+from ..menagerie import new_spec
+
 BAR = 1e5  # Pa per bar
 
 
@@ -172,19 +174,7 @@ def build_spec(robot: RobotSpec, opts: ModelOptions | None = None, *,
     aoff = np.asarray(opts.chamber_angle_offset, float)
     coupling = opts.coupling
 
-    spec = mujoco.MjSpec()
-    spec.modelname = robot.name
-    spec.option.timestep = robot.timestep
-    spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
-    spec.compiler.degree = False
-    spec.option.disableflags |= mujoco.mjtDisableBit.mjDSBL_CONTACT
-
-    vis = spec.add_default("visual", spec.default)
-    vis.geom.contype = 0
-    vis.geom.conaffinity = 0
-    vis.geom.group = 1
-    vis.geom.density = 0
-    vis.geom.mass = 0
+    spec, vis = new_spec(robot.name, robot.timestep)
 
     world = spec.worldbody
     if scene:

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import warnings
 
 import numpy as np
 from gymnasium import spaces
@@ -62,6 +61,8 @@ class ScissorDTPMEnv(SoftRobotEnv):
     **Version history**: v0, first release.
     """
 
+    action_unit = "us"
+
     def __init__(self, step_mode: str = "quasistatic", effects=None, settle_time: float = 2.0,
                  control_period: float = 0.05, robot: dspec.RobotSpec | None = None,
                  noise: bool = True, success_tolerance: float = 5e-3,
@@ -84,23 +85,6 @@ class ScissorDTPMEnv(SoftRobotEnv):
         self.observation_space = spaces.Box(lo, hi, dtype=np.float64)
         self.goal = np.zeros(2)
         self._pos = np.zeros(2)
-
-    def _check_action(self, action) -> np.ndarray:
-        a = np.asarray(action, dtype=float).reshape(-1)
-        if a.shape != self.action_space.shape:
-            raise ValueError(f"action must have shape {self.action_space.shape}, got {a.shape}")
-        if not np.all(np.isfinite(a)):
-            raise ValueError(f"action contains NaN or inf: {a}")
-        lo, hi = self.action_space.low, self.action_space.high
-        if np.any(a < lo) or np.any(a > hi):
-            if self.invalid_action == "raise":
-                raise ValueError(f"action {a} outside [{lo[0]:.0f}, {hi[0]:.0f}] us")
-            if not self._warned_clip:
-                warnings.warn(f"action outside [{lo[0]:.0f}, {hi[0]:.0f}] us clipped "
-                              "(warned once per env)", stacklevel=3)
-                self._warned_clip = True
-            a = np.clip(a, lo, hi)
-        return a
 
     def _sample_goal(self) -> np.ndarray:
         """A reachable target: the analytic platform midpoint for random PWM commands."""

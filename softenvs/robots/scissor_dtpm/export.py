@@ -7,25 +7,14 @@ and the "side" camera); a test checks the committed files equal this output.
 
 from __future__ import annotations
 
-import sys
 from pathlib import Path
 
+from ..menagerie import ROOT, main, scene_xml, write_folder
 from . import spec as dspec
 
-ROOT = Path(__file__).resolve().parents[3] / "models_xml"
 NAME = "scissor_dtpm"
 
-SCENE = """<mujoco model="scissor_dtpm scene">
-  <!-- Only includes the robot and adds a light, a floor (no contacts) and a side camera. -->
-  <include file="robot.xml"/>
-  <worldbody>
-    <light name="key" pos="0.1 -2 2.5" dir="0 0.6 -0.8"/>
-    <geom name="floor" type="plane" size="2 2 0.01" pos="0 0 -0.05" rgba="0.85 0.85 0.85 1"
-          contype="0" conaffinity="0"/>
-    <camera name="side" pos="0.091 -3.2 0.75" xyaxes="1 0 0 0 0 1"/>
-  </worldbody>
-</mujoco>
-"""
+SCENE = scene_xml('scissor_dtpm', '0.1 -2 2.5|0 0.6 -0.8', '2 2 0.01', '-0.05', '0.091 -3.2 0.75')
 
 
 def robot_xml(robot: dspec.RobotSpec | None = None) -> str:
@@ -33,13 +22,8 @@ def robot_xml(robot: dspec.RobotSpec | None = None) -> str:
 
 
 def write(root: Path = ROOT) -> list[Path]:
-    d = root / NAME
-    d.mkdir(parents=True, exist_ok=True)
-    (d / "robot.xml").write_text(robot_xml())
-    (d / "scene.xml").write_text(SCENE)
-    return [d / "robot.xml", d / "scene.xml"]
+    return write_folder(root, NAME, robot_xml(), SCENE)
 
 
 if __name__ == "__main__":
-    for p in write(Path(sys.argv[1]) if len(sys.argv) > 1 else ROOT):
-        print(p)
+    main(write)

@@ -61,6 +61,8 @@ class TrunkArmEnv(SoftRobotEnv):
     **Version history**: v0, first release.
     """
 
+    action_unit = "kPa"
+
     def __init__(self, step_mode: str = "quasistatic", effects=None, settle_time: float = 2.0,
                  control_period: float = 0.05, n_links: int | None = None, robot=None,
                  noise: bool = True, success_tolerance: float = 5e-3,

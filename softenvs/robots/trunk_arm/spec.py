@@ -51,6 +51,8 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from ..menagerie import new_spec
+
 KPA = 1e3  # Pa per kPa
 N_ACT = 4
 ACT_ANGLES = np.array([0.0, 0.5 * math.pi, math.pi, 1.5 * math.pi])
@@ -180,19 +182,7 @@ def build_spec(robot: RobotSpec, opts: ModelOptions | None = None, *,
     opts = opts or ModelOptions.nominal(robot)
     if robot.n_links < 1:
         raise ValueError(f"n_links must be >= 1, got {robot.n_links}")
-    spec = mujoco.MjSpec()
-    spec.modelname = robot.name
-    spec.option.timestep = robot.timestep
-    spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
-    spec.compiler.degree = False
-    spec.option.disableflags |= mujoco.mjtDisableBit.mjDSBL_CONTACT
-
-    vis = spec.add_default("visual", spec.default)
-    vis.geom.contype = 0
-    vis.geom.conaffinity = 0
-    vis.geom.group = 1
-    vis.geom.density = 0
-    vis.geom.mass = 0
+    spec, vis = new_spec(robot.name, robot.timestep)
 
     if scene:
         add_scene(spec, robot)

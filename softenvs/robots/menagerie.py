@@ -1,0 +1,69 @@
+"""Menagerie-style model folders: ``models_xml/<name>/{robot.xml, scene.xml}`` written from a spec.
+
+Every robot's ``export.py`` calls :func:`write_folder` with its robot XML and :func:`scene_xml`,
+so the committed files are exactly what the package builds (a test compares them).
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+from typing import Callable
+
+ROOT = Path(__file__).resolve().parents[2] / "models_xml"
+
+
+def scene_xml(name: str, light: str, floor_size: str, floor_z: str, camera: str,
+              note: str = "") -> str:
+    """A scene that only includes robot.xml and adds a light, a contact-free floor and the
+    "side" camera the envs render with (positions in m, as MJCF strings)."""
+    pos, direction = light.split("|")
+    extra = f"  <!-- {note} -->\n" if note else ""
+    return (f'<mujoco model="{name} scene">\n'
+            "  <!-- Only includes the robot and adds a light, a floor (no contacts) and a side "
+            "camera. -->\n"
+            f"{extra}"
+            '  <include file="robot.xml"/>\n'
+            "  <worldbody>\n"
+            f'    <light name="key" pos="{pos}" dir="{direction}"/>\n'
+            f'    <geom name="floor" type="plane" size="{floor_size}" pos="0 0 {floor_z}" '
+            'rgba="0.85 0.85 0.85 1"\n'
+            '          contype="0" conaffinity="0"/>\n'
+            f'    <camera name="side" pos="{camera}" xyaxes="1 0 0 0 0 1"/>\n'
+            "  </worldbody>\n"
+            "</mujoco>\n")
+
+
+def write_folder(root: Path, name: str, robot_xml: str, scene: str) -> list[Path]:
+    d = Path(root) / name
+    d.mkdir(parents=True, exist_ok=True)
+    (d / "robot.xml").write_text(robot_xml)
+    (d / "scene.xml").write_text(scene)
+    return [d / "robot.xml", d / "scene.xml"]
+
+
+def main(write: Callable[[Path], list[Path]]) -> None:
+    """``python -m softenvs.robots.<robot>.export [ROOT]``: print the files written."""
+    for p in write(Path(sys.argv[1]) if len(sys.argv) > 1 else ROOT):
+        print(p)
+
+
+def new_spec(name: str, timestep: float):
+    """An empty MjSpec as every softenvs robot starts: radians, implicit-fast integration at
+    ``timestep`` (s), contacts off (the soft bodies do not touch anything), and a "visual"
+    default class for massless, collision-free geometry. Returns (spec, visual default)."""
+    import mujoco
+
+    spec = mujoco.MjSpec()
+    spec.modelname = name
+    spec.option.timestep = timestep
+    spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    spec.compiler.degree = False
+    spec.option.disableflags |= mujoco.mjtDisableBit.mjDSBL_CONTACT
+    vis = spec.add_default("visual", spec.default)
+    vis.geom.contype = 0
+    vis.geom.conaffinity = 0
+    vis.geom.group = 1
+    vis.geom.density = 0
+    vis.geom.mass = 0
+    return spec, vis

@@ -89,7 +89,10 @@ def cmd_synth(a):
 
     robot, eff_model, meas = _robot_and_model(a.env, a.model)
     names = _effects_arg(a.effects)
-    effects = parse_effects({**eff_model, **{n: {} for n in names}}, robot)
+    from .registration import loop_effect_defaults
+
+    defaults = loop_effect_defaults(a.env)  # e.g. FiberSPA-v0: seed 004's measured values
+    effects = parse_effects({**eff_model, **{n: dict(defaults.get(n, {})) for n in names}}, robot)
     if a.commands < 1:
         raise UsageError("--commands must be at least 1")
     log = _run_with_spinner("synthesising", synth, Simulator(robot, effects, meas), a.env,

@@ -33,6 +33,15 @@ def loop_robot(env_id: str):
     return cls.loop_robot(**kwargs)
 
 
+def loop_effect_defaults(env_id: str) -> dict:
+    """Robot-specific effect parameters (e.g. a seed's measured values) that ``synth`` uses when
+    an effect is named without parameters: the env class's ``loop_effect_defaults`` mapping."""
+    import importlib
+
+    mod, name = ENVS[env_id][0].split(":")
+    return dict(getattr(getattr(importlib.import_module(mod), name), "loop_effect_defaults", {}))
+
+
 def loop_env_ids() -> list[str]:
     """Env ids whose class defines ``loop_robot`` (imports the env modules)."""
     import importlib

@@ -195,7 +195,7 @@ def _fit_candidate(args):
     eff[name] = {}
     cal = Calibrator(log, env, robot, eff, start_nominal=base_kw["start_nominal"],
                      train_fraction=train_fraction, max_nfev=80,
-                     free_nominal=("EI_scale", "gain_scale"),
+                     free_nominal=REGISTRY[name].refit_nominal,
                      fixed={n: v for n, v in base_kw["effects"].items()})
     r = cal.fit()
     return name, r

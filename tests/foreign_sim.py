@@ -1,7 +1,7 @@
 """An independent simulator of the flagship robot, for testing the diagnosis on logs we did not make.
 
 It shares no code with softenvs: piecewise-constant-curvature kinematics (closed form, no MuJoCo),
-gravity as a configuration-dependent curvature, and effects implemented with *other* laws than
+gravity by virtual work on lumped masses, and effects implemented with *other* laws than
 softenvs' (Bouc-Wen per chamber instead of a vector play, one-exponential creep on curvature,
 crosstalk as a curvature offset, drift as actuator leakage instead of softening, saturating
 stiffness, 132 deg chamber spacing, ...). It writes the raw korn2026 EM format: FG-frame
@@ -18,8 +18,10 @@ L = [0.021, 0.023]  # segment lengths (m): not softenvs' 22 mm
 BASE = 0.034  # base piece (m)
 CONN = 0.0035  # connector to the tip sensor (m)
 C = [10.5, 11.5]  # curvature per bar of chamber pressure (1/m/bar)
-G = [5.0, 2.0]  # gravity curvature at horizontal mount (1/m), per segment
-EI = 2.5e-4  # bending stiffness for the payload moment (N m^2)
+M_SEG = [2.5e-3, 2.5e-3]  # segment masses (kg), lumped at the arc midpoints
+M_CONN = [1.0e-3, 2.0e-3]  # connector + sensor masses (kg), at the tip sensors
+EI = 2.5e-4  # bending stiffness relating gravity moments to curvature (N m^2)
+PAYLOAD_KG = 0.015  # hidden payload (kg): seed 000 tests 5-20 g at the tip
 DT, HOLD, REST = 0.5, 6, 35
 
 
@@ -88,26 +90,46 @@ class ForeignRobot:
             k[0] += 0.12 * k0[1]
         return k
 
+    def _points(self, k):
+        """Tip sensor positions (2, 3) and lumped-mass points (3, 3) m for curvatures k (2, 2)."""
+        pos, R = np.array([0, 0, BASE]), np.eye(3)
+        tips, mids = [], []
+        for s in range(2):
+            mids.append(pos + R @ _pcc(k[s], L[s] / 2)[0])
+            p, r = _pcc(k[s], L[s])
+            pos = pos + R @ p
+            R = R @ r
+            tips.append(pos.copy())
+            pos = pos + R @ np.array([0, 0, CONN])
+        return np.array(tips), np.array([mids[0], mids[1], tips[0], tips[1]])
+
     def pose(self, kap, payload=0.0):
-        """Tip positions (2, 3) m in the robot frame. Gravity along robot +x bends each segment
-        by a curvature; a tip payload adds its moment m g * lever / EI, with the lever taken
-        from the current shape (iterated), so its effect changes with the configuration."""
-        gdir = np.array([1.0, 0.0])  # sag direction in the robot's xy plane
-        extra = np.zeros(2)
-        for _ in range(4 if payload else 1):
-            pos, R = np.array([0, 0, BASE]), np.eye(3)
-            tips, starts = [], []
+        """Tip positions (2, 3) m in the robot frame, gravity along robot +x.
+
+        Constant-curvature statics by virtual work: each segment's curvature k_s (1/m) is a
+        generalised coordinate with stiffness EI L_s; the actuation curvature kap is the
+        actuation force over that stiffness, and gravity adds J^T W / (EI L_s), J the Jacobian
+        (finite differences) of the lumped masses' positions (segments at their midpoints,
+        connectors and a payload at the sensors) with respect to k. Solved by fixed-point
+        iteration, so the sag changes with the configuration."""
+        masses = np.array([M_SEG[0], M_SEG[1], M_CONN[0], M_CONN[1] + payload])
+        W = np.zeros((4, 3))
+        W[:, 0] = masses * 9.81  # weights along robot +x (N)
+        k = kap.copy()
+        stiff = EI * np.repeat(L, 2).reshape(2, 2)
+        for _ in range(30):
+            _, pts = self._points(k)
+            gen = np.zeros((2, 2))
             for s in range(2):
-                starts.append(pos.copy())
-                p, r = _pcc(kap[s] + (G[s] + extra[s]) * gdir, L[s])
-                pos = pos + R @ p
-                R = R @ r
-                tips.append(pos.copy())
-                pos = pos + R @ np.array([0, 0, CONN])
-            if payload:  # lever of the payload (at the distal sensor) about each segment start
-                extra = np.array([payload * 9.81 * max(tips[1][2] - st[2], 0.0) / EI
-                                  for st in starts])
-        return np.array(tips)
+                for c in range(2):
+                    kk = k.copy()
+                    kk[s, c] += 1e-6
+                    gen[s, c] = np.sum((self._points(kk)[1] - pts) / 1e-6 * W)
+            new = kap + gen / stiff
+            if np.abs(new - k).max() < 1e-8:
+                break
+            k = 0.5 * k + 0.5 * new  # damped: the load's lever shortens as the arm bends
+        return self._points(k)[0]
 
     def run(self, U, seed=0):
         """U (N, 6) bar held per sample -> tip positions (N, 2, 3) m."""
@@ -131,7 +153,7 @@ class ForeignRobot:
                 seen = 0.6 * kap + 0.4 * self.kc
                 self.kc = kap + (self.kc - kap) * np.exp(-DT / 0.8)
                 kap = seen
-            out[k] = self.pose(kap, 0.008 if "payload" in self.hidden else 0.0)
+            out[k] = self.pose(kap, PAYLOAD_KG if "payload" in self.hidden else 0.0)
         return out
 
 

@@ -9,10 +9,9 @@ from softenvs.logs import load_log
 from softenvs.robots.pneumatic.spec import RobotSpec
 
 ENV = "SoftPneumatic2Seg-v0"
-# every effect but payload: at a horizontal mount a tip mass mostly adds a constant sag that the
-# fitted mounting absorbs, leaving ~1.5x the noise floor, where payload and asymmetry tie
+# every effect of shared/EFFECTS.md that the flagship supports
 VERIFIED = ["hysteresis", "creep", "crosstalk", "delay", "drift", "stiffening", "asymmetry",
-            "quantization"]
+            "quantization", "payload"]
 
 
 @pytest.mark.slow

@@ -69,6 +69,9 @@ class Effect:
     params: ClassVar[tuple[Param, ...]] = ()
     #: robot kinds (RobotSpec.kind) the effect can be applied to
     robots: ClassVar[tuple[str, ...]] = ("pneumatic",)
+    #: nominal parameters (name prefixes) refitted with the effect when a diagnosis tries it;
+    #: None: all of them (an effect that trades against geometry, e.g. a tip mass vs. levers)
+    refit_nominal: ClassVar[tuple[str, ...] | None] = ("EI_scale", "gain_scale")
 
     def __init__(self, robot, **values):
         self.robot = robot

@@ -12,6 +12,8 @@ from .base import Effect, Param, register
 @register
 class Payload(Effect):
     name = "payload"
+    # a tip weight trades against stiffness, lengths and the connector lever: refit them all
+    refit_nominal = None
     params = (Param("mass_kg", "kg", 0.010, 0.0, 0.2, "tip mass", fit_start=0.002),)
 
     def edit_model(self, opts, robot):

@@ -1,8 +1,8 @@
 """Diagnosis on hidden-effect logs (ours and the foreign simulator's) and on the real logs.
 
-Run by hand: ``python bench/bench_diagnosis.py [--commands 150] [--real]``. Prints markdown tables
-of held-out RMSE (mm) before and after adding the top-ranked effect, the rank of the hidden
-effect, and the wall time of each diagnose (2 processes).
+Run by hand: ``python bench/bench_diagnosis.py [--commands 150] [--real] [--timing 500]``.
+Prints markdown tables of held-out RMSE (mm) before and after adding the top-ranked effect, the
+rank of the hidden effect, and the wall time of each diagnose (2 processes).
 """
 
 from __future__ import annotations
@@ -45,7 +45,20 @@ def main():
     ap.add_argument("--commands", type=int, default=150)
     ap.add_argument("--real", action="store_true", help="also the korn2026 logs (slow)")
     ap.add_argument("--only", default=None, help="comma-separated effects")
+    ap.add_argument("--timing", type=int, default=0, metavar="N",
+                    help="only time one diagnose of an N-command log (hidden creep), all "
+                         "candidates, 2 processes")
     a = ap.parse_args()
+    if a.timing:
+        robot = RobotSpec()
+        log = synth(Simulator(robot, parse_effects(["creep"], robot)), ENV, a.timing, 3)
+        t = time.perf_counter()
+        doc, _ = diagnose(log, ENV, robot)
+        print(f"diagnose of {a.timing} commands, {len(log)} samples, "
+              f"{len(doc['ranking'])} candidates: {time.perf_counter() - t:.0f} s; top "
+              f"{doc['ranking'][0]['effect']} ({doc['baseline']['heldout_rmse_mm']:.3f} -> "
+              f"{doc['ranking'][0]['heldout_rmse_mm']:.3f} mm)")
+        return
     robot = RobotSpec()
     effects = a.only.split(",") if a.only else candidates_for(robot)
     print("| hidden | ours: nominal -> top (mm) | rank | s | foreign: nominal -> top (mm) "

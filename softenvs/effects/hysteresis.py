@@ -41,11 +41,16 @@ class Hysteresis(Effect):
               "share of each chamber's response that goes through its plays; the rest follows "
               "the pressure at once (the linear term of a Prandtl-Ishlinskii operator)",
               fit_start=[0.5]),
+        Param("chamber_width_scale", "1", [1.0], 0.0, 5.0,
+              "relative chamber-wall play width of each chamber (seed 004 measures h_q = "
+              "3.82 / 6.70 / 2.63 %); configuration: the fit scales the segment's width",
+              fit=False),
     )
     n_plays = 4
 
     def param_shape(self, p):
-        return (self.robot.n_segments,)
+        ns = self.robot.n_segments
+        return (3 * ns,) if p.name == "chamber_width_scale" else (ns,)
 
     def reset(self, rng):
         ns = self.robot.n_segments
@@ -56,7 +61,7 @@ class Hysteresis(Effect):
 
     def on_apply(self, u):
         u = np.array(u, float)
-        wc = np.repeat(self["chamber_width_bar"], 3)
+        wc = np.repeat(self["chamber_width_bar"], 3) * self["chamber_width_scale"]
         if np.any(wc > 0):  # scalar plays per chamber: y = clip(y, u - r, u + r)
             r = wc[:, None] * self._frac[None, :]
             self._c = np.clip(self._c, u[:, None] - r, u[:, None] + r)

@@ -142,11 +142,11 @@ def _sweep_hq(sim, i, step=0.005):
     return 100 * np.mean(np.abs(asc - desc)) / asc.max(), asc, desc
 
 
-def test_hysteresis_h_q_matches_eq11_within_a_factor_of_two():
+def test_hysteresis_h_q_matches_eq11_per_chamber():
     sim = _sim(["hysteresis"])
     for i, seed_hq in enumerate(fs.H_Q_PERCENT):  # 3.82, 6.70, 2.63 %
         hq, asc, desc = _sweep_hq(sim, i)
-        assert seed_hq / 2 < hq < 2 * seed_hq, (i, hq)
+        assert hq == pytest.approx(seed_hq, rel=0.1), (i, hq)
         assert np.all(desc[1:-1] >= asc[1:-1] - 1e-9)  # unloading lags: bends more
     # without the effect the two branches coincide
     assert _sweep_hq(_sim(), 0)[0] < 1e-3  # percent: the static solve's tolerance

@@ -109,9 +109,11 @@ def _gains() -> list[float]:
 EFFECT_DEFAULTS: dict[str, dict] = {
     # chamber 1 is the nominal; chambers 2, 3 bend 90.4 and 79.5 deg instead of 92.3 deg
     "asymmetry": {"gain": _gains(), "angle_deg": [0.0, 0.0, 0.0]},
-    # chamber-wall (EcoFlex) Prandtl-Ishlinskii plays; the flagship's effect has one width per
-    # segment, set to give the mean of the seed's h_q (3.82, 6.70, 2.63 % -> 4.4 %)
-    "hysteresis": {"width_bar": [0.0], "chamber_width_bar": [0.0135], "chamber_share": [1.0]},
+    # chamber-wall (EcoFlex) Prandtl-Ishlinskii plays: one width for the segment and a relative
+    # width per chamber, set to give the seed's h_q of 3.82, 6.70, 2.63 % (measured 3.80, 6.58,
+    # 2.68 % by tests/robots/test_fiber_spa_physics.py's sweep)
+    "hysteresis": {"width_bar": [0.0], "chamber_width_bar": [0.0135], "chamber_share": [1.0],
+                   "chamber_width_scale": [0.82, 1.545, 0.606]},
     # 8-bit regulators over 2 bar, nothing below the 0.05 bar preload
     "quantization": {"step_bar": REGULATOR_FULL_SCALE_BAR / 2 ** REGULATOR_BITS,
                      "deadband_bar": PRELOAD_BAR},

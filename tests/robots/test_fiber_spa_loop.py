@@ -1,8 +1,9 @@
 """FiberSPA-v0 in the measurement loop: a hidden seed-004 effect is named by diagnose and fitted.
 
 Logs come from softenvs.replay.synth (the random 0/1/2-chamber protocol the loop is proven on)
-through the nominal FiberSPA module plus one effect at its seed-004 value (spec.EFFECT_DEFAULTS);
-diagnose starts from the nominal model. Slow: about a minute each on an idle 2-core machine.
+through the nominal FiberSPA module plus one effect, at its seed-004 value where the seed gives
+one (spec.EFFECT_DEFAULTS), else the effect's default; every candidate the module supports is
+tested. diagnose starts from the nominal model. Slow: about a minute each on an idle 2-core machine.
 """
 
 import pytest
@@ -26,7 +27,7 @@ def test_loop_robot_is_the_fiber_module():
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("effect", sorted(EFFECT_DEFAULTS))
+@pytest.mark.parametrize("effect", sorted(candidates_for(ROBOT)))
 def test_hidden_seed_effect_ranks_first_and_cuts_error(effect):
     sim = Simulator(ROBOT, parse_effects(_with_seed_defaults([effect]), ROBOT))
     log = synth(sim, ENV, 100, 1)

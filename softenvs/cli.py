@@ -367,6 +367,112 @@ def _effect_plots(out: Path):
     plt.close(fig)
 
 
+# ---- robots outside the pneumatic machinery: the channel-based loop of softenvs.loop
+def _generic_adapter(env: str):
+    from .loop import ADAPTERS, adapter_for
+
+    return adapter_for(env) if env in ADAPTERS else None
+
+
+def _generic_names(ad, spec: str | None) -> list[str]:
+    names = [n.strip() for n in (spec or "").split(",") if n.strip()]
+    for n in names:
+        if n not in ad.candidates():
+            raise UsageError(f"unknown effect {n!r} for {ad.env_id}; known: "
+                             f"{', '.join(ad.candidates())}")
+    return names
+
+
+def generic_synth(a, ad):
+    if a.model is not None or a.format != "canonical":
+        raise UsageError(f"{a.env}: synth takes no --model and writes the canonical format only")
+    if a.commands < 1:
+        raise UsageError("--commands must be at least 1")
+    names = _generic_names(ad, a.effects)
+    log = _run_with_spinner("synthesising", ad.synth, a.commands, a.seed, names or None)
+    out = log.save(a.out)
+    print(f"wrote {out} ({len(log)} samples, {a.commands} commands, effects: "
+          f"{', '.join(names) or 'none'})")
+
+
+def generic_calibrate(a, ad):
+    import yaml
+
+    from .loop import generic
+
+    if a.model is not None:
+        raise UsageError(f"{a.env}: --model is not supported yet (fits start from the nominal "
+                         "robot)")
+    log = ad.load_log(a.log)
+    spec = a.effects or "none"
+    if spec.startswith("+"):
+        raise UsageError(f"{a.env}: '+effect' needs --model, which this env does not take yet")
+    rounds = []
+    if spec == "auto":  # add the top-ranked effect while the held-out score falls by > 2 %
+        effects = {}
+        fit = _run_with_spinner("calibrating", generic.calibrate, log, ad, {},
+                                a.train_fraction)
+        while True:
+            doc, _ = _run_with_spinner("diagnosing", generic.diagnose, log, ad, fit.effect_dict(),
+                                       fit.nominal, a.train_fraction)
+            if not doc["ranking"]:
+                break
+            top = doc["ranking"][0]["effect"]
+            new = _run_with_spinner(f"calibrating + {top}", generic.calibrate, log, ad,
+                                    {**effects, top: {}}, a.train_fraction)
+            kept = new.heldout_score < 0.98 * fit.heldout_score
+            rounds.append({"added": top, "before": fit.heldout_score,
+                           "after": new.heldout_score, "kept": bool(kept)})
+            if not kept:
+                break
+            effects[top], fit = {}, new
+    else:
+        effects = {n: {} for n in ([] if spec == "none" else _generic_names(ad, spec))}
+        fit = _run_with_spinner("calibrating", generic.calibrate, log, ad, effects,
+                                a.train_fraction)
+    out = Path(a.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    rec = {"format": "softenvs-loop-fit/1", **fit.to_dict(), "log": str(a.log), "rounds": rounds}
+    out.write_text(yaml.safe_dump(json.loads(json.dumps(rec, default=float)), sort_keys=False))
+    doc = {"env": a.env, "effects": [e.name for e in fit.effects],
+           "heldout_rmse_mm": fit.heldout_rmse_mm, "per_sensor_heldout_rmse": fit.heldout_rmse,
+           "heldout_score": fit.heldout_score, "params": fit.params, "unidentified": fit.flags,
+           "model_file": str(out)}
+    print(f"effects: {', '.join(doc['effects']) or 'none'}; held-out " + ", ".join(
+        f"{k} {v:.4g}" for k, v in fit.heldout_rmse.items())
+        + f"; score {fit.heldout_score:.3f} (noise units)")
+    for f in fit.flags:
+        print(f"not identified: {f}")
+    if a.json:
+        Path(a.json).write_text(json.dumps(doc, indent=2, default=float))
+    print(f"wrote {out}")
+
+
+def generic_diagnose(a, ad):
+    from . import report as rp
+    from .loop import generic
+
+    if a.model is not None:
+        raise UsageError(f"{a.env}: --model is not supported yet")
+    log = ad.load_log(a.log)
+    doc, _ = _run_with_spinner("diagnosing", generic.diagnose, log, ad,
+                               train_fraction=a.train_fraction, log_name=str(a.log))
+    _print_ranking(doc)
+    Path(a.json).write_text(json.dumps(doc, indent=2, default=float))
+    if a.report:
+        cols = ["effect", "heldout_rmse_mm", "improvement", "evidence"]
+        secs = [("ranking (improvement: fall of the noise-weighted held-out score)",
+                 rp.table(doc["ranking"], cols))]
+        if doc["ranking"]:
+            secs.append(("next step", f"<pre>softenvs calibrate {a.log} --env {a.env} "
+                                      f"--effects {doc['ranking'][0]['effect']} --out fit.yaml"
+                                      "</pre>"))
+        Path(a.report).write_text(rp.page(f"diagnosis of {Path(a.log).name}", secs))
+
+
+GENERIC = {"synth": generic_synth, "calibrate": generic_calibrate, "diagnose": generic_diagnose}
+
+
 def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="softenvs", description=__doc__)
     sub = ap.add_subparsers(dest="cmd", required=True)
@@ -424,7 +530,14 @@ def main(argv=None) -> int:
     except SystemExit as e:
         return int(e.code or 0)
     try:
-        a.fn(a)
+        ad = _generic_adapter(a.env) if hasattr(a, "env") else None
+        if ad is not None:
+            if a.cmd not in GENERIC:
+                raise UsageError(f"{a.env}: '{a.cmd}' is not available yet; use synth, "
+                                 "calibrate or diagnose")
+            GENERIC[a.cmd](a, ad)
+        else:
+            a.fn(a)
     except (LogError, UsageError, FileNotFoundError) as exc:
         print(f"softenvs: error: {exc}", file=sys.stderr)
         return 2

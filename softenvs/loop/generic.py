@@ -1,0 +1,469 @@
+"""Robot-agnostic calibrate / diagnose over measured *channels* (synth -> calibrate -> diagnose).
+
+A robot joins through an adapter (``LoopAdapter``, one per robot folder, e.g.
+``softenvs/robots/paul_segment/loop.py``) that replays a log's commands through its simulator
+and returns the predicted channels (N, C) next to the measured ones (N, C), grouped into
+``ChannelGroup``s of one unit each (e.g. tip position in mm, cord voltages in V).
+
+Weighted residual and score. Each group g has a noise scale ``sigma_g`` in its unit (per axis /
+per channel: the robot's nominal sensor noise, stated by the adapter). A residual e (N, C) is
+normalised channel-wise by sigma_g and every group is given the same weight regardless of how
+many channels it has::
+
+    score = sqrt( mean_g [ mean_{samples n, channels c in g} (e_nc / sigma_g)^2 ] )
+
+so ``score`` is an RMS error in units of the sensor noise (a model that is right up to the noise
+scores ~1) and millimetres and volts are comparable. ``least_squares`` minimises score^2 on the
+training samples; diagnosis ranks candidates by the held-out score. Every group's held-out error
+is also reported in its own unit: for a vector group (dim 3: positions) the RMS of the 3D error
+norm over samples and points (as softenvs.fit.rmse), for a scalar group the RMS over samples and
+channels.
+
+Split. The adapter assigns every sample to a command block (e.g. a PAUL protocol point:
+deflation + inflation row). The first ``round(train_fraction * n_blocks)`` blocks train, the rest
+are held out: no sample of a held-out block is used in fitting (the simulator's state still runs
+through the whole log, in order).
+
+Parameters. The adapter's nominal parameters (always fitted) and every effect parameter with
+``Param.fit`` True (from its ``fit_start``); configuration parameters (``fit=False``) keep their
+value unless the adapter gives a grid for them (``adapter.grids``): then every combination of
+grid values is fitted and the lowest training cost wins. Confidence intervals (95 %) come from
+``mujoco.sysid.calculate_intervals`` on the Jacobian at the optimum; a parameter at a bound or
+with an infinite interval is flagged as not identified by this log.
+
+Noise floor. ``adapter.noise_floor(log)`` estimates each group's noise (same units as sigma_g)
+from the log itself (scatter of repeated states); ``noise_floor_score`` is the score a model that
+is exact up to that noise would reach.
+
+Deterministic: no randomness; candidates are fitted in a fixed order (or in a fork pool whose
+results are keyed by name) and ties rank by name.
+"""
+
+from __future__ import annotations
+
+import itertools
+import multiprocessing as mp
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.optimize import OptimizeResult, least_squares
+
+from ..effects.base import Effect
+
+
+@dataclass(frozen=True)
+class NominalParam:
+    """A nominal-model parameter: name, unit, bounds [lo, hi], fit start and what it means."""
+
+    name: str
+    unit: str
+    lo: float
+    hi: float
+    start: float
+    doc: str
+
+
+@dataclass(frozen=True)
+class ChannelGroup:
+    """Channels of one unit. columns: indices into the (N, C) channel array. sigma: noise scale
+    per channel in ``unit`` (the residual weight). dim: 3 for 3D points (columns x, y, z per
+    point, reported as the RMS of the error norm), 1 for scalar channels."""
+
+    name: str
+    unit: str
+    columns: tuple[int, ...]
+    sigma: float
+    dim: int = 1
+
+    @property
+    def key(self) -> str:
+        return f"{self.name}_{self.unit}"
+
+
+class LoopAdapter:
+    """What a robot provides to join the loop. Subclasses set the class attributes and methods.
+
+    env_id, kind (effect registry kind), nominal (list of NominalParam), groups (list of
+    ChannelGroup), primary (name of the position group reported as ``*_mm``), grids
+    ({(effect, param): [values]} for non-fitted configuration parameters), signature_text
+    ({effect: sentence}).
+    """
+
+    env_id: str = ""
+    kind: str = ""
+    nominal: list = []
+    groups: list = []
+    primary: str = ""
+    grids: dict = {}
+    signature_text: dict = {}
+
+    def candidates(self) -> list[str]:
+        from ..effects.base import registry_for
+
+        return sorted(registry_for(self.kind))
+
+    def effect_class(self, name: str) -> type[Effect]:
+        from ..effects.base import effect_class
+
+        return effect_class(name, self.kind)
+
+    def make_effect(self, name: str, values: dict) -> Effect:
+        return self.effect_class(name)(self.base_robot(), **values)
+
+    # to implement
+    def base_robot(self):
+        raise NotImplementedError
+
+    def simulate(self, nominal_values: dict, effects: list[Effect], log) -> np.ndarray:
+        raise NotImplementedError
+
+    def measured(self, log) -> np.ndarray:
+        raise NotImplementedError
+
+    def blocks(self, log) -> np.ndarray:
+        raise NotImplementedError
+
+    def noise_floor(self, log) -> dict:
+        raise NotImplementedError
+
+    def noise_floor_source(self, log) -> str:
+        return "adapter estimate"
+
+    def check_log(self, log) -> None:
+        """Raise ValueError (one line) if the log cannot be used with this adapter."""
+        M = self.measured(log)
+        if M.ndim != 2 or M.shape[0] < 4:
+            raise ValueError(f"{self.env_id}: a log needs at least 4 samples, got {M.shape[0]}")
+        if not np.all(np.isfinite(M)):
+            raise ValueError(f"{self.env_id}: the log's measured channels contain NaN or inf")
+
+
+# ----------------------------------------------------------------------------- scoring
+def group_rmse(err: np.ndarray, g: ChannelGroup) -> float:
+    """Error (n, C) -> RMS in the group's unit (3D norm for dim-3 groups)."""
+    e = err[:, list(g.columns)]
+    if e.size == 0:
+        return float("nan")
+    return float(np.sqrt(g.dim * np.mean(e**2)))
+
+
+def score(err: np.ndarray, groups) -> float:
+    """Weighted RMS error in noise units (module docstring)."""
+    if len(err) == 0:
+        return float("nan")
+    return float(np.sqrt(np.mean([np.mean((err[:, list(g.columns)] / g.sigma) ** 2)
+                                  for g in groups])))
+
+
+def weighted_residual(err: np.ndarray, groups) -> np.ndarray:
+    """Flat residual whose sum of squares is score(err)^2."""
+    n, G = len(err), len(groups)
+    return np.concatenate([(err[:, list(g.columns)] / g.sigma).ravel()
+                           / np.sqrt(n * len(g.columns) * G) for g in groups])
+
+
+def split_mask(log, adapter, train_fraction: float = 0.8) -> np.ndarray:
+    """True for training samples: every sample of the first train_fraction of the blocks."""
+    if not 0.1 <= train_fraction < 1.0:
+        raise ValueError(f"train_fraction must be in [0.1, 1), got {train_fraction!r}")
+    b = np.asarray(adapter.blocks(log))
+    n_blocks = int(b.max()) + 1
+    n_train = int(round(train_fraction * n_blocks))
+    if n_train < 1 or n_train >= n_blocks:
+        raise ValueError(f"{n_blocks} command blocks cannot be split {train_fraction:.2f} / "
+                         f"{1 - train_fraction:.2f}; log more commands")
+    return b < n_train
+
+
+# ------------------------------------------------------------------------------ result
+@dataclass
+class CalibResult:
+    env: str
+    nominal: dict  # nominal parameter values
+    effects: list  # fitted Effect instances
+    params: dict  # key -> {value, unit, ci95, identified[, grid]}
+    flags: list
+    train_score: float
+    heldout_score: float
+    heldout_rmse: dict  # group key (e.g. "tip_mm") -> RMS in its unit
+    train_rmse: dict
+    heldout_rmse_mm: float  # the primary (position) group's held-out RMS, mm
+    pred: np.ndarray  # (N, C) simulated channels
+    train: np.ndarray  # (N,) bool
+    n_evals: int
+    cost_history: list = field(default_factory=list)
+
+    def effect_dict(self) -> dict:
+        return {e.name: e.to_dict() for e in self.effects}
+
+    def to_dict(self) -> dict:
+        return {"env": self.env, "nominal": dict(self.nominal), "effects": self.effect_dict(),
+                "params": self.params, "flags": list(self.flags),
+                "train_score": self.train_score, "heldout_score": self.heldout_score,
+                "heldout_rmse": dict(self.heldout_rmse), "train_rmse": dict(self.train_rmse),
+                "heldout_rmse_mm": self.heldout_rmse_mm, "n_evals": self.n_evals}
+
+
+# ----------------------------------------------------------------------------- calibrate
+class _Problem:
+    def __init__(self, log, adapter, effects, start_nominal, fixed, train):
+        self.log, self.a, self.train = log, adapter, train
+        self.meas = np.asarray(adapter.measured(log), float)
+        self.effects_start = {n: dict(p or {}) for n, p in effects.items()}
+        self.fixed = {n: dict(p or {}) for n, p in (fixed or {}).items()}
+        known = set(adapter.candidates())
+        for n in list(self.effects_start) + list(self.fixed):
+            if n not in known:
+                raise ValueError(f"unknown effect {n!r} for {adapter.env_id}; known: "
+                                 f"{sorted(known)}")
+        names = [p.name for p in adapter.nominal]
+        bad = set(start_nominal or {}) - set(names)
+        if bad:
+            raise ValueError(f"unknown nominal parameter(s) {sorted(bad)}; known: {names}")
+        self.nominal0 = {p.name: float((start_nominal or {}).get(p.name, p.start))
+                         for p in adapter.nominal}
+        self.n_evals = 0
+        self.layout = [("nominal", p.name, None, p.lo, p.hi, p.unit) for p in adapter.nominal]
+        for name in self.effects_start:
+            cls = adapter.effect_class(name)
+            proto = adapter.make_effect(name, {})
+            for p in cls.params:
+                if not p.fit or p.name in self.fixed.get(name, {}):
+                    continue
+                size = proto.values[p.name].size
+                nd = proto.values[p.name].ndim
+                for j in range(size):
+                    self.layout.append((name, p.name, j if nd else None, p.lo, p.hi, p.unit))
+
+    def grid_keys(self):
+        return [(n, p) for (n, p) in self.a.grids if n in self.effects_start
+                and p not in self.fixed.get(n, {}) and p not in self.effects_start[n]]
+
+    def effect_values(self, name, grid_choice):
+        cls = self.a.effect_class(name)
+        proto = self.a.make_effect(name, {})
+        vals = {}
+        for p in cls.params:
+            start = p.fit_start if p.fit_start is not None else p.default
+            v = self.effects_start[name].get(p.name, start)
+            vals[p.name] = p.array(v, proto.values[p.name].shape).copy()
+        for pn, v in self.fixed.get(name, {}).items():
+            vals[pn] = v
+        for (n, pn), v in grid_choice.items():
+            if n == name:
+                vals[pn] = v
+        return vals
+
+    def x0(self):
+        x = []
+        for owner, pn, j, lo, hi, _ in self.layout:
+            if owner == "nominal":
+                v = self.nominal0[pn]
+            else:
+                v = np.atleast_1d(self.effect_values(owner, {})[pn])[0 if j is None else j]
+            x.append(float(np.clip(v, lo + 1e-6 * (hi - lo), hi - 1e-6 * (hi - lo))))
+        return np.array(x)
+
+    def build(self, x, grid_choice):
+        nominal = dict(self.nominal0)
+        evals = {n: self.effect_values(n, grid_choice) for n in self.effects_start}
+        for n, v in self.fixed.items():  # effects of the current model, held at their values
+            if n not in evals:
+                evals[n] = dict(v)
+        for (owner, pn, j, *_), v in zip(self.layout, x):
+            if owner == "nominal":
+                nominal[pn] = float(v)
+            elif j is None:
+                evals[owner][pn] = float(v)
+            else:
+                evals[owner][pn] = np.array(evals[owner][pn], float)
+                evals[owner][pn][j] = v
+        effects = [self.a.make_effect(n, v) for n, v in evals.items()]
+        return nominal, effects
+
+    def predict(self, x, grid_choice):
+        nominal, effects = self.build(x, grid_choice)
+        self.n_evals += 1
+        return np.asarray(self.a.simulate(nominal, effects, self.log), float)
+
+    def residual(self, x, grid_choice):
+        try:
+            pred = self.predict(x, grid_choice)
+        except (RuntimeError, ValueError, FloatingPointError):
+            return np.full(int(self.train.sum()) * self.meas.shape[1], 1e3)
+        err = pred[self.train] - self.meas[self.train]
+        if not np.all(np.isfinite(err)):
+            return np.full(err.size, 1e3)
+        return weighted_residual(err, self.a.groups)
+
+
+def calibrate(log, adapter, effects: dict | None = None, train_fraction: float = 0.8,
+              start_nominal: dict | None = None, fixed: dict | None = None,
+              max_nfev: int = 50) -> CalibResult:
+    """Fit the adapter's nominal parameters plus ``effects`` ({name: {param: start}}) to a log.
+
+    fixed: {name: {param: value}} effect parameters held (effects listed only here are part of
+    the model at those values, not refitted). Returns a CalibResult (module docstring)."""
+    adapter.check_log(log)
+    if int(max_nfev) < 1:
+        raise ValueError(f"max_nfev must be >= 1, got {max_nfev!r}")
+    train = split_mask(log, adapter, train_fraction)
+    prob = _Problem(log, adapter, effects or {}, start_nominal, fixed, train)
+    x0 = prob.x0()
+    lo = np.array([l[3] for l in prob.layout])
+    hi = np.array([l[4] for l in prob.layout])
+    keys = prob.grid_keys()
+    best = None
+    for combo in itertools.product(*[adapter.grids[k] for k in keys]):
+        gc = dict(zip(keys, combo))
+        if len(x0):
+            scale = (hi - lo) / 10
+            res = least_squares(prob.residual, x0, bounds=(lo, hi), args=(gc,), x_scale=scale,
+                                diff_step=1e-4, max_nfev=int(max_nfev), xtol=1e-6, ftol=1e-6,
+                                method="trf")
+        else:
+            r0 = prob.residual(x0, gc)
+            res = OptimizeResult(x=x0, fun=r0, jac=np.zeros((len(r0), 0)), cost=0.5 * r0 @ r0)
+        if best is None or res.cost < best[0].cost - 1e-12:
+            best = (res, gc)
+    res, gc = best
+    return _result(prob, res, gc, lo, hi)
+
+
+def _result(prob, res, grid_choice, lo, hi) -> CalibResult:
+    a = prob.a
+    nominal, effects = prob.build(res.x, grid_choice)
+    pred = np.asarray(a.simulate(nominal, effects, prob.log), float)
+    err = pred - prob.meas
+    train, held = prob.train, ~prob.train
+    try:
+        from mujoco.sysid import calculate_intervals
+
+        _, ci = calculate_intervals([res.fun], res.jac)
+        ci = np.asarray(ci, float)
+    except Exception:  # singular information: every interval unknown
+        ci = np.full(len(res.x), np.inf)
+    params, flags = {}, []
+    for (owner, pn, j, l, h, unit), v, c in zip(prob.layout, res.x, ci):
+        key = pn if owner == "nominal" else f"{owner}.{pn}" + ("" if j is None else f"[{j}]")
+        at_bound = bool(min(v - l, h - v) < 1e-3 * (h - l))
+        ident = bool(np.isfinite(c)) and not at_bound
+        params[key] = {"value": float(v), "unit": unit,
+                       "ci95": [float(v - c), float(v + c)] if np.isfinite(c) else None,
+                       "identified": ident}
+        if not ident:
+            flags.append(f"{key}: " + ("at a bound" if at_bound else "no sensitivity in this log"))
+    for (owner, pn), v in grid_choice.items():
+        unit = next(p.unit for p in a.effect_class(owner).params if p.name == pn)
+        params[f"{owner}.{pn}"] = {"value": float(v), "unit": unit, "ci95": None,
+                                   "identified": True, "grid": list(a.grids[(owner, pn)])}
+    prim = next(g for g in a.groups if g.name == a.primary)
+    return CalibResult(
+        env=a.env_id, nominal=nominal, effects=effects, params=params, flags=flags,
+        train_score=score(err[train], a.groups), heldout_score=score(err[held], a.groups),
+        heldout_rmse={g.key: group_rmse(err[held], g) for g in a.groups},
+        train_rmse={g.key: group_rmse(err[train], g) for g in a.groups},
+        heldout_rmse_mm=group_rmse(err[held], prim), pred=pred, train=train,
+        n_evals=prob.n_evals)
+
+
+# ------------------------------------------------------------------------------ diagnose
+def floor_score(floor: dict, groups) -> float:
+    """Score of a model exact up to the estimated noise: sqrt(mean_g (floor_g / sigma_g)^2)."""
+    v = [(floor[g.key] / g.sigma) ** 2 for g in groups]
+    return float(np.sqrt(np.mean(v))) if np.all(np.isfinite(v)) else float("nan")
+
+
+def _fit_candidate(args):
+    log, adapter, base_nominal, model_effects, name, train_fraction, max_nfev = args
+    r = calibrate(log, adapter, {name: {}}, train_fraction=train_fraction,
+                  start_nominal=base_nominal, fixed=model_effects, max_nfev=max_nfev)
+    return name, r
+
+
+def _r(v, n=4):
+    return None if v is None or not np.isfinite(v) else round(float(v), n)
+
+
+def diagnose(log, adapter, model_effects: dict | None = None, start_nominal: dict | None = None,
+             train_fraction: float = 0.8, processes: int = 2, log_name: str = "",
+             max_nfev: int = 50, candidates: list | None = None) -> tuple[dict, dict]:
+    """Fit the current model (nominal + model_effects held at their values), then add each
+    candidate effect, refit (nominal + the candidate's parameters) and rank by held-out score.
+
+    Returns (doc, extras). doc has the keys of softenvs.diagnose.diagnose: env, log,
+    baseline{heldout_rmse_mm, ...}, noise_floor_mm, ranking[{effect, heldout_rmse_mm,
+    improvement, evidence, ...}], considered[...]. ``heldout_rmse_mm`` is the primary position
+    group's held-out RMS (mm); ``improvement`` = 1 - score_with / score_baseline of the weighted
+    held-out score (noise units, module docstring), which sets the ranking. Added keys:
+    baseline.heldout_score, baseline.heldout_rmse {group_unit: value}, baseline.noise_floor
+    {group_unit: per-channel noise}, baseline.noise_floor_score; ranking[i].heldout_score,
+    ranking[i].heldout_rmse. extras: {"base": CalibResult, "fits": {name: CalibResult}}.
+    """
+    model_effects = {n: dict(v or {}) for n, v in (model_effects or {}).items()}
+    known = adapter.candidates()
+    if candidates is not None:
+        bad = [n for n in candidates if n not in known]
+        if bad:
+            raise ValueError(f"unknown candidate effect(s) {bad} for {adapter.env_id}; known: "
+                             f"{known}")
+    tried = known if candidates is None else [n for n in known if n in candidates]
+    cands = [n for n in tried if n not in model_effects]
+    base = calibrate(log, adapter, {}, train_fraction=train_fraction,
+                     start_nominal=start_nominal, fixed=model_effects, max_nfev=max_nfev)
+    jobs = [(log, adapter, base.nominal, model_effects, n, train_fraction, max_nfev)
+            for n in cands]
+    if processes > 1 and len(jobs) > 1:
+        with mp.get_context("fork").Pool(min(int(processes), len(jobs))) as pool:
+            fits = dict(pool.map(_fit_candidate, jobs))
+    else:
+        fits = dict(map(_fit_candidate, jobs))
+    floor = adapter.noise_floor(log)
+    fscore = floor_score(floor, adapter.groups)
+    prim = next(g for g in adapter.groups if g.name == adapter.primary)
+    b = base.heldout_score
+    ranking = []
+    for n in cands:
+        f = fits[n]
+        imp = 1.0 - f.heldout_score / b if b > 0 else 0.0
+        by = ", ".join(f"{g.name} {base.heldout_rmse[g.key]:.4g} -> {f.heldout_rmse[g.key]:.4g} "
+                       f"{g.unit}" for g in adapter.groups)
+        ranking.append({
+            "effect": n, "heldout_rmse_mm": _r(f.heldout_rmse_mm), "improvement": _r(imp),
+            "heldout_score": _r(f.heldout_score),
+            "heldout_rmse": {k: _r(v, 6) for k, v in f.heldout_rmse.items()},
+            "evidence": f"{adapter.signature_text.get(n, n)}: adding it moves the weighted "
+                        f"held-out error {b:.3f} -> {f.heldout_score:.3f} noise units "
+                        f"({100 * imp:+.0f} %; {by})."})
+    ranking.sort(key=lambda r: (-(r["improvement"] if r["improvement"] is not None
+                                  else -np.inf), r["effect"]))
+    considered = []
+    for pos, r in enumerate(ranking):
+        imp = r["improvement"] or 0.0
+        if pos == 0 and imp > 0.05:
+            why = "ranked first: lowers the weighted held-out error the most"
+        elif imp <= 0.02:
+            why = "ranked low: lowers the weighted held-out error by less than 2 %"
+        else:
+            why = f"ranked {pos + 1}: lowers the weighted held-out error by {100 * imp:.0f} %"
+        considered.append({"effect": r["effect"], "rank": pos + 1, "why": why,
+                           "flags": fits[r["effect"]].flags})
+    for n in model_effects:
+        considered.append({"effect": n, "rank": None, "why": "already in the model"})
+    for n in known:
+        if n not in tried and n not in model_effects:
+            considered.append({"effect": n, "rank": None, "why": "not tried (candidates=...)"})
+    doc = {"env": adapter.env_id, "log": log_name,
+           "baseline": {"heldout_rmse_mm": _r(base.heldout_rmse_mm),
+                        "heldout_score": _r(b),
+                        "heldout_rmse": {k: _r(v, 6) for k, v in base.heldout_rmse.items()},
+                        "noise_floor": {k: _r(v, 6) for k, v in floor.items()},
+                        "noise_floor_score": _r(fscore),
+                        "noise_floor_source": adapter.noise_floor_source(log)},
+           "noise_floor_mm": _r(np.sqrt(prim.dim) * floor[prim.key]),
+           "ranking": ranking, "considered": considered}
+    return doc, {"base": base, "fits": fits}
+
+
+__all__ = ["LoopAdapter", "NominalParam", "ChannelGroup", "CalibResult", "calibrate",
+           "diagnose", "score", "group_rmse", "split_mask", "floor_score"]

@@ -6,7 +6,9 @@
 
 ``emulate`` serves the rig's regulator bridge and Aurora on ptys, with poses from the softenvs
 simulator, writes a rig file pointing at them and, with ``--log-received``, every command the
-devices receive (JSON lines); it runs until Ctrl-C, SIGTERM or ``--duration`` seconds.
+devices receive (JSON lines); it runs until Ctrl-C, SIGTERM or ``--duration`` seconds. A rig file
+whose ``env`` is TrunkArm-v0, ScissorDTPM-v0 or PaulSegment-v0 is served by the emulators of
+``hw_bridge.trunk``, ``hw_bridge.dtpm`` or ``hw_bridge.paul`` instead.
 
 ``protocol`` runs ``seed000`` (alias ``random``: N random 0/1/2-chamber commands, default 500,
 each held ``--settle`` s, default the rig's ``settle.hold_s``) or ``seed004`` (alias ``sweep``:
@@ -91,15 +93,29 @@ def cmd_emulate(a) -> int:
     from .emulate import EmulatedRig
     from .rig import load_rig
 
-    rig = load_rig(a.rig)
+    from .trunk import TrunkEmulatedRig, is_trunk_rig, load_trunk_rig
+
+    from .dtpm import DtpmEmulatedRig, is_dtpm_rig, load_dtpm_rig
+    from .paul import PaulEmulatedRig, is_paul_rig, load_paul_rig
+
+    trunk = is_trunk_rig(a.rig)  # env: TrunkArm-v0 -> manifold + NatNet (hw_bridge/trunk.py)
+    dtpm = is_dtpm_rig(a.rig)  # env: ScissorDTPM-v0 -> DT1 servo controller (hw_bridge/dtpm.py)
+    paul = is_paul_rig(a.rig)  # env: PaulSegment-v0 -> PV1 valves + CT1 camera (hw_bridge/paul.py)
+    rig = (load_trunk_rig(a.rig) if trunk else load_dtpm_rig(a.rig) if dtpm else load_paul_rig(a.rig) if paul
+           else load_rig(a.rig))
     out = Path(a.write_rig) if a.write_rig else Path(f"{rig.name}-emulated.yaml")
     if out.resolve() == Path(a.rig).resolve():
         raise UsageError(f"--write-rig {out} would overwrite the rig file being emulated")
-    emu = EmulatedRig(rig, received_log=a.log_received)
+    kind = TrunkEmulatedRig if trunk else DtpmEmulatedRig if dtpm else PaulEmulatedRig if paul else EmulatedRig
+    emu = kind(rig, received_log=a.log_received)
     emu.start()
     try:
         emu.write_rig(out)
-        print(f"emulating rig {rig.name}: regulator on {emu.regulator.port}, tracker on {emu.tracker.port}; "
+        where = (f"manifold on {emu.regulator.port}, NatNet on 127.0.0.1:{emu.mocap.port}" if trunk else
+                 f"servo controller on {emu.controller.port}" if dtpm else
+                 f"valves on {emu.valves.port}, camera on 127.0.0.1:{emu.camera.port}" if paul else
+                 f"regulator on {emu.regulator.port}, tracker on {emu.tracker.port}")
+        print(f"emulating rig {rig.name}: {where}; "
               f"rig file {out}" + (f"; received commands -> {a.log_received}" if a.log_received else ""), flush=True)
         end = time.monotonic() + a.duration if a.duration else math.inf
         try:
@@ -110,8 +126,16 @@ def cmd_emulate(a) -> int:
     finally:
         emu.stop()
     n_reg = len(emu.regulator.received)
-    n_trk = len(emu.tracker.received)
-    print(f"stopped: the regulator received {n_reg} line(s), the tracker {n_trk}", flush=True)
+    if dtpm:
+        print(f"stopped: the servo controller received {n_reg} line(s)", flush=True)
+    elif paul:
+        print(f"stopped: the valves received {n_reg} line(s), the camera {emu.camera.requests} request(s)",
+              flush=True)
+    elif trunk:
+        print(f"stopped: the manifold received {n_reg} line(s), NatNet served {emu.mocap.frames_sent} frame(s) "
+              f"to {len(emu.mocap.clients)} client(s)", flush=True)
+    else:
+        print(f"stopped: the regulator received {n_reg} line(s), the tracker {len(emu.tracker.received)}", flush=True)
     return 0
 
 

@@ -54,7 +54,7 @@ import numpy as np
 
 from .protocol import MAX_ABS_MBAR, MAX_CHANNELS
 
-__all__ = ["Limits", "LimitsError", "CommandError", "ClampWarning", "clamp_command", "to_wire_mbar"]
+__all__ = ["Limits", "LimitsError", "CommandError", "ClampWarning", "clamp_command", "to_wire_mbar", "as_vector"]
 
 _MAX_PLAUSIBLE_BAR = MAX_ABS_MBAR / 1000.0
 
@@ -209,6 +209,18 @@ class Limits:
             return cls.from_mapping(doc["regulator"], name=str(doc.get("name", path.stem)))
         except LimitsError as exc:
             raise LimitsError(f"{path}: {exc}") from None
+
+
+def as_vector(x: Any, n: int, what: str = "command", unit: str = "bar") -> np.ndarray:
+    """``x`` as a float64 vector of length ``n`` (non-finite values kept), or CommandError whose message
+    names ``unit`` (the check of :func:`clamp_command`, for commands in other units: kPa, us)."""
+    try:
+        return _as_vector(x, n, what)
+    except CommandError as exc:
+        if unit == "bar":
+            raise
+        msg = str(exc).replace("pressures in bar", f"values in {unit}").replace("pressure in bar", f"value in {unit}")
+        raise CommandError(msg.replace(" in bar", f" in {unit}")) from None
 
 
 def _as_vector(x: Any, n: int, what: str = "command") -> np.ndarray:

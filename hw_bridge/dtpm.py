@@ -580,18 +580,18 @@ class _Guard:
 
 
 def make_dtpm_env(rig: str | Path | DtpmRig, **env_kwargs):
-    """``ScissorDTPM-v0`` with its backend replaced by the rig's (until env.py accepts backend="hardware")."""
+    """``gym.make("ScissorDTPM-v0", backend="hardware", rig=rig, **env_kwargs)``: the env on the rig.
+
+    Kept as a shorthand; ``env_kwargs`` must not name ``effects`` (simulator only). Close with
+    ``env.close()`` (vents, or holds for the DTPM, and releases the ports).
+    """
     import gymnasium as gym
 
     import softenvs  # noqa: F401
 
     if env_kwargs.get("effects") is not None:
         raise ValueError("effects= configure the simulator; a hardware rig has its real ones")
-    env = gym.make(DTPM_ENV, **env_kwargs)
-    inner = env.unwrapped
-    inner.sim = DtpmHardwareBackend.from_rig(rig, inner.robot)
-    inner.noise = False
-    return env
+    return gym.make(DTPM_ENV, backend="hardware", rig=rig, **env_kwargs)
 
 
 # ---------------------------------------------------------------------------------- emulated rig

@@ -607,18 +607,18 @@ class PaulHardwareBackend:
 
 
 def make_paul_env(rig: str | Path | PaulRig, **env_kwargs):
-    """``PaulSegment-v0`` with its backend replaced by the rig's (until env.py accepts backend="hardware")."""
+    """``gym.make("PaulSegment-v0", backend="hardware", rig=rig, **env_kwargs)``: the env on the rig.
+
+    Kept as a shorthand; ``env_kwargs`` must not name ``effects`` (simulator only). Close with
+    ``env.close()`` (vents, or holds for the DTPM, and releases the ports).
+    """
     import gymnasium as gym
 
     import softenvs  # noqa: F401
 
     if env_kwargs.get("effects") is not None:
         raise ValueError("effects= configure the simulator; a hardware rig has its real ones")
-    env = gym.make(PAUL_ENV, **env_kwargs)
-    inner = env.unwrapped
-    inner.sim = PaulHardwareBackend.from_rig(rig, inner.robot)
-    inner.noise = False
-    return env
+    return gym.make(PAUL_ENV, backend="hardware", rig=rig, **env_kwargs)
 
 
 class PaulEmulatedRig:

@@ -602,11 +602,10 @@ class TrunkHardwareBackend:
 
 
 def make_trunk_env(rig: str | Path | TrunkRig, **env_kwargs):
-    """``TrunkArm-v0`` (gymnasium.make, ``env_kwargs`` passed on) with its backend replaced by the rig's.
+    """``gym.make("TrunkArm-v0", backend="hardware", rig=rig, **env_kwargs)``: the env on the rig.
 
-    Until softenvs/robots/trunk_arm/env.py accepts ``backend="hardware", rig=FILE`` (README), this is
-    the way to run the env on the rig. ``env_kwargs`` must not name ``effects`` (simulator only).
-    Close with ``env.unwrapped.sim.close()`` (vents).
+    Kept as a shorthand; ``env_kwargs`` must not name ``effects`` (simulator only). Close with
+    ``env.close()`` (vents, or holds for the DTPM, and releases the ports).
     """
     import gymnasium as gym
 
@@ -614,11 +613,7 @@ def make_trunk_env(rig: str | Path | TrunkRig, **env_kwargs):
 
     if env_kwargs.get("effects") is not None:
         raise ValueError("effects= configure the simulator; a hardware rig has its real ones")
-    env = gym.make(TRUNK_ENV, **env_kwargs)
-    inner = env.unwrapped
-    inner.sim = TrunkHardwareBackend.from_rig(rig, inner.robot)
-    inner.noise = False  # measured frames and voltages already carry their noise
-    return env
+    return gym.make(TRUNK_ENV, backend="hardware", rig=rig, **env_kwargs)
 
 
 # ---------------------------------------------------------------------------------- emulator

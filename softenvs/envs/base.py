@@ -64,6 +64,23 @@ def parse_effects(effects, robot) -> list[Effect]:
     raise ValueError(f"effects must be None, 'all', a list of names or a mapping; got {effects!r}")
 
 
+def select_backend(backend: str, rig, effects, robot, make_sim, hardware: str):
+    """The env's backend: ``make_sim()`` for "sim", or ``hardware`` ("module:Class", a hw_bridge
+    backend with ``from_rig(rig, robot)``) for "hardware". Returns (backend, is_hardware)."""
+    import importlib
+
+    if backend not in ("sim", "hardware"):
+        raise ValueError(f"backend must be 'sim' or 'hardware', got {backend!r}")
+    if backend == "sim":
+        return make_sim(), False
+    if rig is None:
+        raise ValueError("backend='hardware' needs rig=FILE (a YAML rig file)")
+    if effects is not None:
+        raise ValueError("effects= configure the simulator; a hardware rig has its real ones")
+    mod, cls = hardware.split(":")
+    return getattr(importlib.import_module(mod), cls).from_rig(rig, robot), True
+
+
 def _make(name: str, robot, params: dict) -> Effect:
     if name not in registry_for(robot.kind):
         if not any(name in reg for reg in KIND_REGISTRY.values()):

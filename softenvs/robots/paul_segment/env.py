@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 from gymnasium import spaces
 
-from ...envs.base import SoftRobotEnv, parse_effects
+from ...envs.base import SoftRobotEnv, parse_effects, select_backend
 from . import effects as _effects  # noqa: F401  (registers the "paul" effects)
 from . import spec as pspec
 from .sim import PaulSimulator
@@ -59,6 +59,8 @@ class PaulSegmentEnv(SoftRobotEnv):
     swelling stretches the other cords, ``gain`` 1/bar), ``sensor_nonlinearity`` (cord hysteresis
     and saturation); ``n_links``: links of the soft body; ``robot``: a ``spec.RobotSpec``;
     ``noise``; ``render_mode``: "rgb_array".
+    ``backend``: "sim" (default) or "hardware" with ``rig=FILE`` (a hw_bridge rig YAML: the same
+    spaces and info on the real devices; ``effects`` then must be None).
 
     **Info**: ``reward_distance``, ``is_success``, ``applied_pressure_bar`` (bladder gauge
     pressures), ``commanded_valve_time_ms``, ``inflation_state_ms`` (each bladder's pressure as
@@ -73,7 +75,8 @@ class PaulSegmentEnv(SoftRobotEnv):
     def __init__(self, step_mode: str = "quasistatic", effects=None, settle_time: float = 2.0,
                  control_period: float = 0.05, n_links: int | None = None, robot=None,
                  noise: bool = True, success_tolerance: float = 5e-3,
-                 render_mode: str | None = None, invalid_action: str = "clip"):
+                 render_mode: str | None = None, invalid_action: str = "clip",
+                 backend: str = "sim", rig=None):
         robot = robot if robot is not None else pspec.RobotSpec()
         if not isinstance(robot, pspec.RobotSpec):
             raise ValueError(f"robot must be a paul_segment RobotSpec, got {type(robot).__name__}")
@@ -84,11 +87,13 @@ class PaulSegmentEnv(SoftRobotEnv):
         if step_mode == "quasistatic" and settle_time < robot.t_max_ms / 1e3:
             raise ValueError(f"settle_time {settle_time} s is shorter than the longest valve "
                              f"time ({robot.t_max_ms / 1e3} s)")
-        sim = PaulSimulator(robot, parse_effects(effects, robot))
+        sim, hw = select_backend(backend, rig, effects, robot,
+                                 lambda: PaulSimulator(robot, parse_effects(effects, robot)),
+                                 "hw_bridge.paul:PaulHardwareBackend")
         super().__init__(sim, step_mode, settle_time, control_period, render_mode,
                          invalid_action=invalid_action)
         self.robot = robot
-        self.noise = bool(noise)
+        self.noise = bool(noise) and not hw  # measured data already carry their noise
         self.success_tolerance = float(success_tolerance)
         self._goal_sim = PaulSimulator(robot, [])
         t = robot.t_max_ms

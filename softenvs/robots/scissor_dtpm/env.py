@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 from gymnasium import spaces
 
-from ...envs.base import SoftRobotEnv, parse_effects
+from ...envs.base import SoftRobotEnv, parse_effects, select_backend
 from . import effects as _effects  # noqa: F401  (registers the "dtpm" effects)
 from . import kinematics as K
 from . import spec as dspec
@@ -52,6 +52,8 @@ class ScissorDTPMEnv(SoftRobotEnv):
     among ``clearance``, ``compliance``, ``payload``, ``quantization`` (shared/EFFECTS.md);
     ``robot``: a ``spec.RobotSpec``; ``noise``: motion-capture (0.1 mm) and load-sensor (0.5 g)
     noise on observations; ``render_mode``: "rgb_array"; ``invalid_action``: "clip" | "raise".
+    ``backend``: "sim" (default) or "hardware" with ``rig=FILE`` (a hw_bridge rig YAML: the same
+    spaces and info on the real devices; ``effects`` then must be None).
 
     **Info**: ``reward_distance``, ``is_success``, ``commanded_pwm`` (us),
     ``servo_target_rad`` (after the encoder grid), ``link_angle_rad`` (after the play),
@@ -66,18 +68,21 @@ class ScissorDTPMEnv(SoftRobotEnv):
     def __init__(self, step_mode: str = "quasistatic", effects=None, settle_time: float = 2.0,
                  control_period: float = 0.05, robot: dspec.RobotSpec | None = None,
                  noise: bool = True, success_tolerance: float = 5e-3,
-                 render_mode: str | None = None, invalid_action: str = "clip"):
+                 render_mode: str | None = None, invalid_action: str = "clip",
+                 backend: str = "sim", rig=None):
         robot = robot if robot is not None else dspec.RobotSpec()
         effs = parse_effects(effects, robot)
         if step_mode == "dynamic" and any(e.name == "compliance" for e in effs):
             raise ValueError("compliance is quasi-static only in ScissorDTPM-v0 (the flexible "
                              "links' time-stepped dynamics is not reliable yet); use "
                              "step_mode='quasistatic' or drop compliance")
-        sim = ScissorSim(robot, effs, Measurement())
+        sim, hw = select_backend(backend, rig, effects, robot,
+                                 lambda: ScissorSim(robot, effs, Measurement()),
+                                 "hw_bridge.dtpm:DtpmHardwareBackend")
         super().__init__(sim, step_mode, settle_time, control_period, render_mode,
                          invalid_action=invalid_action)
         self.robot = robot
-        self.noise = bool(noise)
+        self.noise = bool(noise) and not hw  # measured data already carry their noise
         self.success_tolerance = float(success_tolerance)
         self.action_space = spaces.Box(float(K.PWM_MIN), float(K.PWM_MAX), (2,), np.float32)
         lo = np.array([-np.inf, -np.inf, -np.pi, -np.pi, LOAD_RANGE_KG[0], -np.inf, -np.inf])

@@ -6,7 +6,7 @@ import mujoco
 import numpy as np
 from gymnasium import spaces
 
-from ...envs.base import SoftRobotEnv, parse_effects
+from ...envs.base import SoftRobotEnv, parse_effects, select_backend
 from . import spec as tspec
 from .sim import TrunkSimulator
 
@@ -52,6 +52,8 @@ class TrunkArmEnv(SoftRobotEnv):
     quasi-static step time-steps the physics through ``settle_time``, so the returned pose is
     not an equilibrium); ``n_links``: links per segment; ``robot``: a ``RobotSpec``;
     ``noise``: add measurement noise; ``render_mode``: "rgb_array".
+    ``backend``: "sim" (default) or "hardware" with ``rig=FILE`` (a hw_bridge rig YAML: the same
+    spaces and info on the real devices; ``effects`` then must be None).
 
     **Info**: ``reward_distance``, ``is_success``, ``configuration_m`` (3, 3): q_i = (Delta_x,
     Delta_y, delta_L) in m by the seed's Algorithm 1 on the noise-free frames,
@@ -66,17 +68,20 @@ class TrunkArmEnv(SoftRobotEnv):
     def __init__(self, step_mode: str = "quasistatic", effects=None, settle_time: float = 2.0,
                  control_period: float = 0.05, n_links: int | None = None, robot=None,
                  noise: bool = True, success_tolerance: float = 5e-3,
-                 render_mode: str | None = None, invalid_action: str = "clip"):
+                 render_mode: str | None = None, invalid_action: str = "clip",
+                 backend: str = "sim", rig=None):
         robot = robot if robot is not None else tspec.RobotSpec()
         if n_links is not None:
             if int(n_links) < 1:
                 raise ValueError(f"n_links must be >= 1, got {n_links}")
             robot = robot.replace(n_links=int(n_links))
-        sim = TrunkSimulator(robot, parse_effects(effects, robot))
+        sim, hw = select_backend(backend, rig, effects, robot,
+                                 lambda: TrunkSimulator(robot, parse_effects(effects, robot)),
+                                 "hw_bridge.trunk:TrunkHardwareBackend")
         super().__init__(sim, step_mode, settle_time, control_period, render_mode,
                          invalid_action=invalid_action)
         self.robot = robot
-        self.noise = bool(noise)
+        self.noise = bool(noise) and not hw  # measured data already carry their noise
         self.success_tolerance = float(success_tolerance)
         self._goal_sim = TrunkSimulator(robot, [])
         self.action_space = spaces.Box(0.0, robot.p_max, (robot.n_chambers,), np.float32)

@@ -41,6 +41,8 @@ results are keyed by name) and ties rank by name.
 
 from __future__ import annotations
 
+import abc
+
 import itertools
 import multiprocessing as mp
 from dataclasses import dataclass, field
@@ -80,7 +82,7 @@ class ChannelGroup:
         return f"{self.name}_{self.unit}"
 
 
-class LoopAdapter:
+class LoopAdapter(abc.ABC):
     """What a robot provides to join the loop. Subclasses set the class attributes and methods.
 
     env_id, kind (effect registry kind), nominal (list of NominalParam), groups (list of
@@ -110,21 +112,26 @@ class LoopAdapter:
     def make_effect(self, name: str, values: dict) -> Effect:
         return self.effect_class(name)(self.base_robot(), **values)
 
-    # to implement
+    # to implement (abstract)
+    @abc.abstractmethod
     def base_robot(self):
-        raise NotImplementedError
+        """The robot's nominal spec (effects are built against it)."""
 
+    @abc.abstractmethod
     def simulate(self, nominal_values: dict, effects: list[Effect], log) -> np.ndarray:
-        raise NotImplementedError
+        """Replay the log's commands at its sample times: predicted channels (N, C)."""
 
+    @abc.abstractmethod
     def measured(self, log) -> np.ndarray:
-        raise NotImplementedError
+        """The log's measured channels (N, C), in the groups' units."""
 
+    @abc.abstractmethod
     def blocks(self, log) -> np.ndarray:
-        raise NotImplementedError
+        """Command-block index of every sample (N,): the split keeps blocks whole."""
 
+    @abc.abstractmethod
     def noise_floor(self, log) -> dict:
-        raise NotImplementedError
+        """Per-group noise estimate from the log {group key: value in its unit}."""
 
     def noise_floor_source(self, log) -> str:
         return "adapter estimate"

@@ -15,6 +15,7 @@ from .generic import calibrate, diagnose
 ADAPTERS = {
     "PaulSegment-v0": "softenvs.robots.paul_segment.loop:PaulAdapter",
     "TrunkArm-v0": "softenvs.robots.trunk_arm.loop:TrunkAdapter",
+    "ScissorDTPM-v0": "softenvs.robots.scissor_dtpm.loop:DtpmAdapter",
 }
 
 

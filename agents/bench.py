@@ -425,6 +425,32 @@ def latency(cfg: Config, verbose: bool) -> list[dict]:
 BENCHMARKS = {"table3": table3, "table4": table4, "latency": latency}
 
 
+def _seed001(cfg, verbose):  # seed 001 (PAUL): agents/seed001/bench.py
+    from agents.seed001.bench import bench
+    return bench(cfg, verbose)
+
+
+def _seed004(cfg, verbose):  # seed 004 (FiberSPA): agents/seed004/bench.py
+    from agents.seed004.bench import bench
+    return bench(cfg, verbose)
+
+
+BENCHMARKS.update({"seed001": _seed001, "seed004": _seed004})
+
+
+def _seed002(cfg, verbose):  # seed 002 (ScissorDTPM): agents/seed002/bench.py
+    from agents.seed002.bench import run
+    return run(quick=cfg.n_train < Config().n_train, seed=cfg.seed, verbose=verbose, note=note)
+
+
+def _seed003(cfg, verbose):  # seed 003 (TrunkArm): agents/seed003/bench.py
+    from agents.seed003.bench import run
+    return run(quick=cfg.n_train < Config().n_train, seed=cfg.seed, verbose=verbose, note=note)
+
+
+BENCHMARKS.update({"seed002": _seed002, "seed003": _seed003})
+
+
 # ------------------------------------------------------------------------------ output
 def markdown(name: str, rows: list[dict]) -> str:
     lines = [f"### {name}", "",

@@ -150,6 +150,7 @@ class Calibrator:
         self.meas = log.positions()
         self.train = split_mask(log, train_fraction)
         self.effects_start = {n: dict(p) for n, p in (effects or {}).items()}
+        self._robot_configuration(env)
         self.fixed = fixed or {}
         self.nominal_defs = nominal_params(robot)
         self.nominal0 = {p.name: (start_nominal or {}).get(
@@ -163,6 +164,20 @@ class Calibrator:
         for n in self.effects_start:
             if n not in REGISTRY:
                 raise ValueError(f"unknown effect {n!r}; known: {sorted(REGISTRY)}")
+
+    def _robot_configuration(self, env: str) -> None:
+        """Fill unset configuration parameters (``fit=False``, not grid-searched) from the robot's
+        known values (the env class's ``loop_effect_defaults``, e.g. FiberSPA's per-chamber
+        hysteresis ratios): they describe the hardware, and no fit would move them."""
+        from .registration import ENVS, loop_effect_defaults
+
+        known = loop_effect_defaults(env) if env in ENVS else {}
+        for name, start in self.effects_start.items():
+            cls = REGISTRY.get(name)
+            for p in (cls.params if cls else ()):
+                if (not p.fit and (name, p.name) not in GRIDS and p.name not in start
+                        and p.name in known.get(name, {})):
+                    start[p.name] = known[name][p.name]
 
     # ---- parameter vector: nominal, then the smooth effect params
     def _layout(self):

@@ -87,6 +87,72 @@ class Log:
                    dict(self.meta))
 
 
+def read_robot_csv(path, want, env_id: str, min_rows: int = 1):
+    """A robot log's CSV and JSON sidecar, checked cell by cell (the PAUL, trunk and DTPM logs).
+
+    ``want``: the expected header (list), or a callable ``(header, meta) -> list`` when it depends
+    on the sidecar (e.g. the trunk's roles). Returns (csv path, data (N, C) float, meta dict).
+    One-line ValueErrors name the file, and the row and column where there is one: missing file,
+    bad header, wrong column count, non-numeric or non-finite cells, non-increasing ``t_s``,
+    invalid sidecar JSON or another env's sidecar.
+    """
+    path = Path(path)
+    if path.suffix != ".csv":
+        path = path.with_suffix(".csv")
+    if not path.is_file():
+        raise ValueError(f"{path}: no such log file")
+    with path.open(newline="") as f:
+        rows = [r for r in csv.reader(f) if r]
+    if len(rows) < 1 + min_rows:
+        raise ValueError(f"{path}: needs a header and at least {min_rows} row(s)")
+    meta = {}
+    side = path.with_suffix(".json")
+    if side.is_file():
+        try:
+            meta = json.loads(side.read_text())
+        except json.JSONDecodeError as e:
+            raise ValueError(f"{side}: not valid JSON ({e})") from None
+        if not isinstance(meta, dict):
+            raise ValueError(f"{side}: must hold a JSON object")
+        if meta.get("format", FORMAT) != FORMAT:
+            raise ValueError(f"{side}: format {meta.get('format')!r}, expected {FORMAT!r}")
+        if meta.get("env", env_id) != env_id:
+            raise ValueError(f"{side}: env {meta.get('env')!r} is not {env_id}")
+    header = [h.strip() for h in rows[0]]
+    want = list(want(header, meta) if callable(want) else want)
+    if header != want:
+        raise ValueError(f"{path}: header must be {','.join(want)}, got {','.join(header)}")
+    data = np.zeros((len(rows) - 1, len(want)))
+    for i, row in enumerate(rows[1:], start=2):
+        if len(row) != len(want):
+            raise ValueError(f"{path}: row {i} has {len(row)} columns, expected {len(want)}")
+        for j, v in enumerate(row):
+            try:
+                x = float(v)
+            except ValueError:
+                raise ValueError(f"{path}: row {i} column {want[j]}: not a number: {v!r}") \
+                    from None
+            if not np.isfinite(x):
+                raise ValueError(f"{path}: row {i} column {want[j]}: not finite: {v!r}")
+            data[i - 2, j] = x
+    bad = np.nonzero(np.diff(data[:, 0]) <= 0)[0]
+    if len(bad):
+        raise ValueError(f"{path}: row {bad[0] + 3} column t_s: time does not increase")
+    meta.setdefault("env", env_id)
+    return path, data, meta
+
+
+def check_command_range(path, u, lo: float, hi: float, what: str, unit: str,
+                        names=None) -> None:
+    """ValueError naming the first row and column of ``u`` (N, nu) outside [lo, hi]."""
+    out = np.argwhere((u < lo - 1e-6) | (u > hi + 1e-6))
+    if len(out):
+        r, c = out[0]
+        col = names[c] if names is not None else f"u{c + 1}"
+        raise ValueError(f"{path}: row {r + 2} column {col}: {what} {u[r, c]} {unit} outside "
+                         f"[{lo:g}, {hi:g}]")
+
+
 def _read_table(path: Path) -> tuple[list[str], np.ndarray]:
     try:
         text = path.read_text()

@@ -582,15 +582,13 @@ class _Guard:
 def make_dtpm_env(rig: str | Path | DtpmRig, **env_kwargs):
     """``gym.make("ScissorDTPM-v0", backend="hardware", rig=rig, **env_kwargs)``: the env on the rig.
 
-    Kept as a shorthand; ``env_kwargs`` must not name ``effects`` (simulator only). Close with
-    ``env.close()`` (vents, or holds for the DTPM, and releases the ports).
+    A shorthand; the env checks the arguments (``effects`` must be None). ``env.close()``: the servos hold their position
+    and releases the ports.
     """
     import gymnasium as gym
 
     import softenvs  # noqa: F401
 
-    if env_kwargs.get("effects") is not None:
-        raise ValueError("effects= configure the simulator; a hardware rig has its real ones")
     return gym.make(DTPM_ENV, backend="hardware", rig=rig, **env_kwargs)
 
 

@@ -609,15 +609,13 @@ class PaulHardwareBackend:
 def make_paul_env(rig: str | Path | PaulRig, **env_kwargs):
     """``gym.make("PaulSegment-v0", backend="hardware", rig=rig, **env_kwargs)``: the env on the rig.
 
-    Kept as a shorthand; ``env_kwargs`` must not name ``effects`` (simulator only). Close with
-    ``env.close()`` (vents, or holds for the DTPM, and releases the ports).
+    A shorthand; the env checks the arguments (``effects`` must be None). ``env.close()``: vents
+    and releases the ports.
     """
     import gymnasium as gym
 
     import softenvs  # noqa: F401
 
-    if env_kwargs.get("effects") is not None:
-        raise ValueError("effects= configure the simulator; a hardware rig has its real ones")
     return gym.make(PAUL_ENV, backend="hardware", rig=rig, **env_kwargs)
 
 

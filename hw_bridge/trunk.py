@@ -604,15 +604,13 @@ class TrunkHardwareBackend:
 def make_trunk_env(rig: str | Path | TrunkRig, **env_kwargs):
     """``gym.make("TrunkArm-v0", backend="hardware", rig=rig, **env_kwargs)``: the env on the rig.
 
-    Kept as a shorthand; ``env_kwargs`` must not name ``effects`` (simulator only). Close with
-    ``env.close()`` (vents, or holds for the DTPM, and releases the ports).
+    A shorthand; the env checks the arguments (``effects`` must be None). ``env.close()``: vents
+    and releases the ports.
     """
     import gymnasium as gym
 
     import softenvs  # noqa: F401  (registers the envs)
 
-    if env_kwargs.get("effects") is not None:
-        raise ValueError("effects= configure the simulator; a hardware rig has its real ones")
     return gym.make(TRUNK_ENV, backend="hardware", rig=rig, **env_kwargs)
 
 

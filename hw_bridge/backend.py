@@ -31,19 +31,18 @@ import math
 import time
 import warnings
 import weakref
-from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
 import mujoco
 import numpy as np
 
-from .errors import HardwareError, NotAtRest, RigError, SensorMissing
+from ._rigcore import HeldSetpoint, RigBackend, check_dt, close_quietly, sleep_until
+from .errors import NotAtRest, RigError, SensorMissing
 from .ndi import AuroraTracker, TrackingFrame
 from .record import Recorder
 from .regulator import RegulatorDriver
 from .rig import ENV_IDS, Rig, load_rig
-from .safety import CommandError
 
 __all__ = ["HardwareBackend", "robot_for_rig", "quat_wxyz_to_mat"]
 
@@ -97,25 +96,14 @@ def robot_for_rig(rig: Rig, robot=None):
     return robot, measurement
 
 
-def _close_quietly(regulator, tracker, recorder) -> None:
-    """Finaliser: vent and close whatever is still open (interpreter exit, garbage collection)."""
-    for obj in (regulator, tracker, recorder):
-        if obj is None:
-            continue
-        try:
-            obj.close()
-        except Exception as exc:  # nothing can be raised from a finaliser; say it at least
-            log.error("closing %s failed: %s", type(obj).__name__, exc)
-
-
-class HardwareBackend:
+class HardwareBackend(HeldSetpoint, RigBackend):
     """A rig (regulator bridge + NDI Aurora) with the simulator's interface.
 
     Build it with :meth:`from_rig`. ``rig``: a parsed :class:`~hw_bridge.rig.Rig`; ``robot``: the
     env's RobotSpec (None: from the rig); ``record``: a log path overriding the rig's ``record``
     (False: record nothing); ``log_meta``: extra fields of the log's sidecar. Times in s, pressures
     in bar, poses in m. Close it (or leave its ``with`` block) to vent and release the ports; a
-    finaliser does it at interpreter exit.
+    finaliser does it at interpreter exit. Failure guard, watchdog feeding: :mod:`hw_bridge._rigcore`.
     """
 
     def __init__(self, rig: Rig, robot=None, *, record: str | Path | bool | None = None,
@@ -156,7 +144,7 @@ class HardwareBackend:
                                              retries=reg.retries, baudrate=reg.baudrate,
                                              connect_timeout_s=reg.connect_timeout_s)
             # longest gap (s) between setpoint re-sends while waiting: a quarter of either watchdog
-            self._feed_s = min(self.regulator.device.watchdog_s / 4.0, (reg.watchdog_s or math.inf) / 4.0, 0.25)
+            self._feed_s = self.feed_period(self.regulator, reg.watchdog_s)
             self.tracker = AuroraTracker(trk.port, timeout_s=trk.timeout_s, retries=trk.retries, baudrate=trk.baudrate)
             enabled = self.tracker.connect()
             absent = [f"{h} ({role})" for role, h in self._handles() if h not in enabled]
@@ -173,10 +161,10 @@ class HardwareBackend:
             if path is not None:
                 self.recorder = Recorder(path, self.nu, self.roles, {**self._log_meta(), **(log_meta or {})})
         except BaseException:
-            _close_quietly(self.regulator, self.tracker, None)
+            close_quietly(self.regulator, self.tracker)
             self._closed = True
             raise
-        self._finalizer = weakref.finalize(self, _close_quietly, self.regulator, self.tracker, self.recorder)
+        self._finalizer = weakref.finalize(self, close_quietly, self.regulator, self.tracker, self.recorder)
 
     @classmethod
     def from_rig(cls, rig: str | Path | Rig, robot=None, *, record: str | Path | bool | None = None,
@@ -186,19 +174,13 @@ class HardwareBackend:
 
     # ------------------------------------------------------------------ the backend protocol
 
-    @property
-    def t(self) -> float:
-        """Seconds since the last reset (monotonic clock)."""
-        return time.monotonic() - self._t0
-
     def reset(self, rng: np.random.Generator | None = None) -> None:
         """Vent, wait for rest (pressures down, rest_s, tips still), restart the clock, read the tips."""
         self.rng = rng if rng is not None else np.random.default_rng(0)
         st = self.rig.settle
         with self._guard("reset"):
             self.regulator.vent()
-            self.commanded = np.zeros(self.nu)
-            self._holding = False
+            self._release()
             self._wait_vented(st.vent_tolerance_bar, st.vent_timeout_s)
             self._sleep(st.rest_s)
             if st.still_tolerance_mm is not None:
@@ -212,16 +194,12 @@ class HardwareBackend:
     def command(self, u) -> None:
         """Send pressures (bar, one per chamber) now; clipped to the rig's limits with a ClampWarning."""
         with self._guard("command"):
-            self.commanded = self.regulator.set_pressures(u)
-            self._holding = True
-            self._last_feed = time.monotonic()
-            self._watchdog_trips = self.regulator.watchdog_trips
+            self._hold(self.regulator.set_pressures(u))
 
     def advance(self, dt: float) -> None:
         """Wait ``dt`` seconds with the commands held, keeping the watchdogs fed (and sampling when the
         rig's ``record.sample_period_s`` is set)."""
-        if isinstance(dt, bool) or not isinstance(dt, (int, float)) or not math.isfinite(dt) or dt < 0:
-            raise ValueError(f"dt must be a finite number of seconds >= 0, got {dt!r}")
+        check_dt(dt)
         with self._guard("advance"):
             start = time.monotonic()
             end = start + dt
@@ -247,12 +225,6 @@ class HardwareBackend:
             self._sample()
             self._pose_model()
 
-    def step_dynamic(self, u, period: float) -> None:
-        """Hold ``u`` (bar) for ``period`` seconds of real time, then read the tips."""
-        self.command(u)
-        self.advance(period)
-        self.solve_static()
-
     def measure(self, noise: bool = False) -> np.ndarray:
         """Measured tip positions (n_tips, 3) m in the base sensor frame, read now (``noise`` is ignored:
         the tracker's noise is real)."""
@@ -266,9 +238,6 @@ class HardwareBackend:
     def effective(self) -> np.ndarray:
         """Chamber pressures (bar) the regulators reported at the last reading."""
         return self._effective.copy()
-
-    def effect_states(self) -> dict:
-        return {}
 
     # ------------------------------------------------------------------ lifecycle
 
@@ -293,65 +262,19 @@ class HardwareBackend:
         if errors:
             raise errors[0]
 
-    @property
-    def closed(self) -> bool:
-        return self._closed
-
-    def __enter__(self) -> "HardwareBackend":
-        return self
-
-    def __exit__(self, exc_type, exc, tb) -> None:
-        if exc_type is None:
-            self.close()
-        else:
-            try:
-                self.close()
-            except Exception as close_exc:
-                log.error("closing the rig after %s failed: %s", exc_type.__name__, close_exc)
-
     # ------------------------------------------------------------------ internals
 
-    @contextmanager
-    def _guard(self, what: str):
-        """Run a backend call; on any failure but a refused command, vent and say so in the error."""
-        if self._closed:
-            raise HardwareError(f"rig {self.rig.name}: the hardware backend is closed ({what})")
-        try:
-            yield
-        except CommandError:
-            raise  # nothing was sent
-        except HardwareError as exc:
-            raise type(exc)(f"{exc} [rig {self.rig.name}, during {what}: {self._vent_after_failure()}]") from None
-        except BaseException:
-            self._vent_after_failure()
-            raise
+    def _driver(self) -> RegulatorDriver:
+        return self.regulator
 
-    def _vent_after_failure(self) -> str:
-        self.commanded = np.zeros(self.nu)
-        self._holding = False
-        reg = self.regulator
-        if reg is None or reg.closed:
-            return "regulator closed; the firmware watchdog vents it"
-        try:
-            reg.vent()
-            return "pressures vented"
-        except Exception as exc:
-            log.error("%s: vent after a failure did not go through: %s", reg.port, exc)
-            return f"VENT FAILED ({exc}); the firmware watchdog vents within {reg.device.watchdog_s:g} s"
+    def _vent_device(self) -> RegulatorDriver | None:
+        return self.regulator
 
-    def _feed(self) -> None:
-        """Re-send the setpoint (the host watchdog wants commands, the device a live link)."""
-        if self._holding:
-            if self.regulator.watchdog_trips != self._watchdog_trips:
-                raise HardwareError(f"{self.regulator.port}: the host watchdog vented between calls (no command for "
-                                    f"{self.regulator.watchdog_s:g} s); command again before waiting")
-            self.regulator.set_pressures(self.commanded)
-        self._last_feed = time.monotonic()
+    def _resend(self) -> None:
+        self.regulator.set_pressures(self.commanded)
 
     def _sleep(self, seconds: float) -> None:
-        end = time.monotonic() + seconds
-        while (left := end - time.monotonic()) > 0:
-            time.sleep(min(left, 0.05))
+        sleep_until(time.monotonic() + seconds)
 
     def _wait_vented(self, tol_bar: float, timeout_s: float) -> None:
         deadline = time.monotonic() + timeout_s
@@ -440,8 +363,7 @@ class HardwareBackend:
         self._effective = self.regulator.status().pressures_bar
         if self.regulator.watchdog_trips != self._watchdog_trips:
             self._watchdog_trips = self.regulator.watchdog_trips
-            self.commanded = np.zeros(self.nu)
-            self._holding = False
+            self._release()
             warnings.warn(f"rig {self.rig.name}: the host watchdog vented (no command for "
                           f"{self.regulator.watchdog_s:g} s); commands are 0 bar until the next command",
                           RuntimeWarning, stacklevel=4)

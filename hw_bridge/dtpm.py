@@ -41,17 +41,16 @@ from pathlib import Path
 from typing import Any, Sequence
 
 import numpy as np
-import yaml
 
 from . import protocol
+from ._rigcore import EmulatedRigBase, RigBackend, check_dt, read_rig_yaml, rig_file_env, sleep_until
 from ._serial_io import SerialLink
-from .errors import (DeviceMismatch, DeviceProtocolError, DeviceRejected, DeviceTimeout, EStopLatched, HardwareError,
-                     RigError)
+from .errors import DeviceMismatch, DeviceProtocolError, DeviceRejected, DeviceTimeout, EStopLatched, HardwareError
 from .protocol import ChecksumError, FrameError, MessageError, ProtocolError, crc8
 from .rig import _Section
 from .safety import ClampWarning, CommandError, as_vector
 
-__all__ = ["DTPM_ENV", "DT1_VERSION", "DT1_HOST_VERBS", "encode", "decode", "clamp_pwm", "DtpmRig", "load_dtpm_rig",
+__all__ = ["DTPM_ENV", "DT1_VERSION", "DT1_HOST_VERBS", "encode", "decode", "transact", "ping_until", "clamp_whole", "clamp_pwm", "DtpmRig", "load_dtpm_rig",
            "is_dtpm_rig", "DtpmController", "DtpmReading", "DtpmHardwareBackend", "make_dtpm_env", "DtpmEmulatedRig"]
 
 DTPM_ENV = "ScissorDTPM-v0"
@@ -119,23 +118,36 @@ def decode(line: bytes, host_verbs: frozenset = DT1_HOST_VERBS, int_verbs: froze
     return msg
 
 
+def clamp_whole(x: Any, lo: Sequence[float], hi: Sequence[float], *, what: str, item: str, unit: str, refused: str,
+                clipped: str, stacklevel: int = 2) -> tuple[int, ...]:
+    """Validate a command of one value per actuator (``unit``) and return whole units inside [lo, hi].
+
+    Wrong type or length (``as_vector``) and NaN/inf (``refused``, formatted with the 1-based index ``i`` and
+    value ``v``) raise CommandError: nothing may be sent. Finite out-of-range values are clipped with a
+    ClampWarning (``clipped (unit): <item>i old->new, ...``); rounding never leaves [lo, hi].
+    """
+    lo, hi = np.asarray(lo, float), np.asarray(hi, float)
+    v = as_vector(x, lo.size, what, unit)
+    bad = np.flatnonzero(~np.isfinite(v))
+    if bad.size:
+        raise CommandError(refused.format(i=int(bad[0]) + 1, v=float(v[bad[0]])))
+    c = np.clip(v, lo, hi)
+    out = np.flatnonzero(c != v)
+    if out.size:
+        parts = ", ".join(f"{item}{i + 1} {v[i]:.6g}->{c[i]:.6g}" for i in out)
+        warnings.warn(ClampWarning(f"{clipped} ({unit}): {parts}"), stacklevel=stacklevel)
+    whole = np.clip(np.rint(c), np.ceil(lo), np.floor(hi)).astype(np.int64)
+    return tuple(int(u) for u in whole)
+
+
 def clamp_pwm(x: Any, min_us: Sequence[float], max_us: Sequence[float], *, stacklevel: int = 2) -> tuple[int, ...]:
     """Validate a servo command (us, one per servo) and return whole us inside [min_us, max_us].
 
     CommandError for wrong type/length and NaN/inf; finite out-of-range values clipped with a ClampWarning.
     """
-    lo, hi = np.asarray(min_us, float), np.asarray(max_us, float)
-    v = as_vector(x, lo.size, "servo command", "us")
-    bad = np.flatnonzero(~np.isfinite(v))
-    if bad.size:
-        raise CommandError(f"servo command {int(bad[0]) + 1} is {float(v[bad[0]])}; NaN and infinite PWM are refused")
-    c = np.clip(v, lo, hi)
-    out = np.flatnonzero(c != v)
-    if out.size:
-        parts = ", ".join(f"servo{i + 1} {v[i]:.6g}->{c[i]:.6g}" for i in out)
-        warnings.warn(ClampWarning(f"PWM command clipped to the limits (us): {parts}"), stacklevel=stacklevel)
-    us = np.clip(np.rint(c), np.ceil(lo), np.floor(hi)).astype(np.int64)
-    return tuple(int(u) for u in us)
+    return clamp_whole(x, min_us, max_us, what="servo command", item="servo", unit="us",
+                       refused="servo command {i} is {v}; NaN and infinite PWM are refused",
+                       clipped="PWM command clipped to the limits", stacklevel=stacklevel + 1)
 
 
 # ---------------------------------------------------------------------------------- rig file
@@ -176,11 +188,7 @@ _EMULATE_KEYS = {"effects", "seed", "noise_m", "load_noise_kg", "firmware_min_us
 
 
 def is_dtpm_rig(path: str | Path) -> bool:
-    try:
-        doc = yaml.safe_load(Path(path).read_text(encoding="utf-8"))
-    except (OSError, yaml.YAMLError):
-        return False
-    return isinstance(doc, dict) and doc.get("env") == DTPM_ENV
+    return rig_file_env(path) == DTPM_ENV
 
 
 def _two_ints(sec: _Section, key: str, default, lo: int, hi: int) -> tuple[int, int]:
@@ -227,14 +235,7 @@ def dtpm_rig_from_mapping(doc: Any, path: str | Path | None = None) -> DtpmRig:
 
 
 def load_dtpm_rig(path: str | Path) -> DtpmRig:
-    path = Path(path)
-    try:
-        doc = yaml.safe_load(path.read_text(encoding="utf-8"))
-    except OSError as exc:
-        raise RigError(f"cannot read rig file {path}: {exc.strerror or exc}") from None
-    except yaml.YAMLError as exc:
-        raise RigError(f"rig file {path} is not valid YAML: {str(exc).splitlines()[0]}") from None
-    return dtpm_rig_from_mapping(doc, path)
+    return dtpm_rig_from_mapping(read_rig_yaml(path), Path(path))
 
 
 # ---------------------------------------------------------------------------------- driver
@@ -337,62 +338,10 @@ class DtpmController:
 
     def _transact(self, verb: str, values: Sequence[int] = (), *, retries: int | None = None,
                   timeout_s: float | None = None) -> protocol.Message:
-        retries = self.retries if retries is None else retries
-        timeout_s = self.timeout_s if timeout_s is None else timeout_s
-        self._seq = self._seq % protocol.SEQ_MAX + 1
-        seq = self._seq
-        line = encode(verb, seq, values)
-        self._link.discard_input()
-        problems: list[str] = []
-        for _ in range(1 + retries):
-            self._link.write(line)
-            deadline = time.monotonic() + timeout_s
-            reply, problem = None, "timeout"
-            while True:
-                raw = self._link.readline(deadline)
-                if not raw:
-                    break
-                try:
-                    msg = decode(raw)
-                except ProtocolError as exc:
-                    problem = str(exc)
-                    break
-                if msg.verb not in DEVICE_VERBS:
-                    problem = f"device sent a host command {msg.verb}"
-                    break
-                if msg.seq == seq or (msg.verb == "NAK" and msg.seq == 0):
-                    reply = msg
-                    break
-            if reply is None:
-                problems.append(problem)
-                continue
-            if reply.verb == "ACK":
-                return reply
-            reason = reply.fields[0]
-            if reason in _RETRYABLE:
-                problems.append(f"NAK {reason}")
-                continue
-            if reason == "ESTOP":
-                raise EStopLatched(f"{self.port} refused {verb} seq {seq}: emergency stop is latched; call resume()")
-            raise DeviceRejected(f"{self.port} refused {verb} seq {seq}: NAK {reason}")
-        if all(p == "timeout" for p in problems):
-            raise DeviceTimeout(f"no reply from {self.port} to {verb} seq {seq} after {1 + retries} attempt(s) of "
-                                f"{timeout_s:g} s")
-        raise DeviceProtocolError(f"no valid reply from {self.port} to {verb} seq {seq} after {1 + retries} "
-                                  f"attempt(s); last: {problems[-1]}")
+        return transact(self, encode, decode, verb, values, retries, timeout_s)
 
     def _handshake(self, connect_timeout_s: float) -> tuple[tuple[int, int], tuple[int, int]]:
-        deadline = time.monotonic() + connect_timeout_s
-        last = "no reply"
-        while time.monotonic() < deadline:
-            try:
-                reply = self._transact("PING", retries=0, timeout_s=min(self.timeout_s, max(0.01, deadline - time.monotonic())))
-                break
-            except (DeviceTimeout, DeviceProtocolError) as exc:
-                last = str(exc)
-        else:
-            raise DeviceTimeout(f"no valid PING reply from {self.port} within {connect_timeout_s:g} s; is the DT1 "
-                                f"firmware running? ({last})")
+        reply = ping_until(self, connect_timeout_s, DT1_VERSION)
         f = reply.fields
         try:
             if len(f) != 7 or f[0] != DT1_VERSION:
@@ -412,6 +361,72 @@ class DtpmController:
         return (lo1, lo2), (hi1, hi2)
 
 
+def transact(dev, enc, dec, verb: str, values: Sequence[int] = (), retries: int | None = None,
+             timeout_s: float | None = None) -> protocol.Message:
+    """Send one command of an RB1-framed protocol (codec ``enc``/``dec``) on ``dev._link`` and return its ACK.
+
+    ``dev`` (a DT1 or PV1 driver) has ``_link``, ``_seq``, ``port``, ``retries`` and ``timeout_s`` (s). A timeout,
+    a garbled reply or NAK CRC/FRAME is retried ``retries`` times with the same seq (commands are idempotent);
+    NAK ESTOP raises EStopLatched, other NAKs DeviceRejected; then DeviceTimeout or DeviceProtocolError.
+    """
+    retries = dev.retries if retries is None else retries
+    timeout_s = dev.timeout_s if timeout_s is None else timeout_s
+    dev._seq = dev._seq % protocol.SEQ_MAX + 1
+    seq = dev._seq
+    line = enc(verb, seq, values)
+    dev._link.discard_input()
+    problems: list[str] = []
+    for _ in range(1 + retries):
+        dev._link.write(line)
+        deadline = time.monotonic() + timeout_s
+        reply, problem = None, "timeout"
+        while True:
+            raw = dev._link.readline(deadline)
+            if not raw:
+                break
+            try:
+                msg = dec(raw)
+            except ProtocolError as exc:
+                problem = str(exc)
+                break
+            if msg.verb not in DEVICE_VERBS:
+                problem = f"device sent a host command {msg.verb}"
+                break
+            if msg.seq == seq or (msg.verb == "NAK" and msg.seq == 0):
+                reply = msg
+                break
+        if reply is None:
+            problems.append(problem)
+            continue
+        if reply.verb == "ACK":
+            return reply
+        reason = reply.fields[0]
+        if reason in _RETRYABLE:
+            problems.append(f"NAK {reason}")
+            continue
+        if reason == "ESTOP":
+            raise EStopLatched(f"{dev.port} refused {verb} seq {seq}: emergency stop is latched; call resume()")
+        raise DeviceRejected(f"{dev.port} refused {verb} seq {seq}: NAK {reason}")
+    if all(p == "timeout" for p in problems):
+        raise DeviceTimeout(f"no reply from {dev.port} to {verb} seq {seq} after {1 + retries} attempt(s) of "
+                            f"{timeout_s:g} s")
+    raise DeviceProtocolError(f"no valid reply from {dev.port} to {verb} seq {seq} after {1 + retries} "
+                              f"attempt(s); last: {problems[-1]}")
+
+
+def ping_until(dev, connect_timeout_s: float, protocol_name: str) -> protocol.Message:
+    """PING ``dev`` until it answers (a board may reset when its port opens) or ``connect_timeout_s`` passes."""
+    deadline = time.monotonic() + connect_timeout_s
+    last = "no reply"
+    while time.monotonic() < deadline:
+        try:
+            return dev._transact("PING", retries=0, timeout_s=min(dev.timeout_s, max(0.01, deadline - time.monotonic())))
+        except (DeviceTimeout, DeviceProtocolError) as exc:
+            last = str(exc)
+    raise DeviceTimeout(f"no valid PING reply from {dev.port} within {connect_timeout_s:g} s; is the {protocol_name} "
+                        f"firmware running? ({last})")
+
+
 # ---------------------------------------------------------------------------------- backend
 
 class _Meas:
@@ -419,7 +434,7 @@ class _Meas:
     load_noise_kg = 0.0
 
 
-class DtpmHardwareBackend:
+class DtpmHardwareBackend(RigBackend):
     """The DTPM rig with the interface ``ScissorDTPMEnv`` uses of ``ScissorSim``.
 
     ``command(pwm)`` sends us (clamped); ``advance(dt)`` waits; ``solve_static()`` reads the encoders
@@ -465,20 +480,11 @@ class DtpmHardwareBackend:
 
         return np.asarray(K.pwm_to_angle(np.asarray(pwm, float)), float)
 
-    @property
-    def t(self) -> float:
-        return time.monotonic() - self._t0
-
-    def _guard(self, what: str):
-        return _Guard(self, what)
-
     def reset(self, rng: np.random.Generator | None = None, pwm=None) -> None:
         self.rng = rng if rng is not None else np.random.default_rng(0)
         with self._guard("reset"):
             self.command(self.rig.home_us if pwm is None else pwm)
-            end = time.monotonic() + self.rig.rest_s
-            while (left := end - time.monotonic()) > 0:
-                time.sleep(min(left, 0.05))
+            sleep_until(time.monotonic() + self.rig.rest_s)
             self._t0 = time.monotonic()
             self._read()
 
@@ -489,20 +495,11 @@ class DtpmHardwareBackend:
             self.target = self._angles_of(self.commanded)
 
     def advance(self, dt: float) -> None:
-        if isinstance(dt, bool) or not isinstance(dt, (int, float)) or not math.isfinite(dt) or dt < 0:
-            raise ValueError(f"dt must be a finite number of seconds >= 0, got {dt!r}")
-        end = time.monotonic() + dt
-        while (left := end - time.monotonic()) > 0:
-            time.sleep(min(left, 0.05))
+        sleep_until(time.monotonic() + check_dt(dt))
 
     def solve_static(self) -> None:
         with self._guard("solve_static"):
             self._read()
-
-    def step_dynamic(self, pwm, period: float) -> None:
-        self.command(pwm)
-        self.advance(period)
-        self.solve_static()
 
     def effective(self) -> np.ndarray:
         """Servo target angles (rad) of the pulse widths sent (eq. (8))."""
@@ -534,23 +531,15 @@ class DtpmHardwareBackend:
         self.solve_static()
         return self.observe(noise)
 
-    def effect_states(self) -> dict:
-        return {}
-
     def close(self) -> None:
         if not self._closed:
             self._closed = True
             self.controller.close()
 
-    @property
-    def closed(self) -> bool:
-        return self._closed
-
-    def __enter__(self) -> "DtpmHardwareBackend":
-        return self
-
-    def __exit__(self, *exc) -> None:
-        self.close()
+    def _after_failure(self) -> str:
+        """Nothing to do: the servos hold (the safe state, module docstring); say at what, for the error."""
+        held = self.controller.commanded_us
+        return f"servos hold {list(held) if held else 'their power-on state'} us"
 
     def _read(self) -> None:
         self._reading = self.controller.read()
@@ -561,22 +550,6 @@ class DtpmHardwareBackend:
             self._nominal.solve_static()
         except Exception:  # the nominal model is for rendering only
             pass
-
-
-class _Guard:
-    def __init__(self, backend: DtpmHardwareBackend, what: str) -> None:
-        self.b, self.what = backend, what
-
-    def __enter__(self):
-        if self.b._closed:
-            raise HardwareError(f"rig {self.b.rig.name}: the hardware backend is closed ({self.what})")
-
-    def __exit__(self, exc_type, exc, tb):
-        if exc_type is not None and issubclass(exc_type, HardwareError) and "[rig " not in str(exc):
-            held = self.b.controller.commanded_us
-            raise exc_type(f"{exc} [rig {self.b.rig.name}, during {self.what}: servos hold "
-                           f"{list(held) if held else 'their power-on state'} us]") from None
-        return False
 
 
 def make_dtpm_env(rig: str | Path | DtpmRig, **env_kwargs):
@@ -594,9 +567,11 @@ def make_dtpm_env(rig: str | Path | DtpmRig, **env_kwargs):
 
 # ---------------------------------------------------------------------------------- emulated rig
 
-class DtpmEmulatedRig:
+class DtpmEmulatedRig(EmulatedRigBase):
     """The DTPM controller emulated on a pty (:class:`hw_bridge.emulators.dtpm.DtpmEmulator`), driven by a
     softenvs ScissorSim with the rig's ``emulate.effects`` (e.g. ``{payload: {mass_kg: 0.15}}``)."""
+
+    _where = "the DTPM controller of rig {name} on a pseudo-terminal"
 
     def __init__(self, rig: str | Path | DtpmRig, *, received_log: str | Path | None = None) -> None:
         from .emulators.dtpm import DtpmEmulator
@@ -606,36 +581,7 @@ class DtpmEmulatedRig:
         self.controller = DtpmEmulator(self.rig, effects=em.get("effects"), seed=int(em.get("seed", 0)),
                                        load_noise_kg=float(em.get("load_noise_kg", 5e-4)), log_path=received_log)
         self.regulator = self.controller  # the name softenvs-hw emulate reports
-        self._started = False
+        self._emulators = (self.controller,)
 
-    def start(self) -> "DtpmEmulatedRig":
-        self.controller.start()
-        self._started = True
-        return self
-
-    def stop(self) -> None:
-        self.controller.stop()
-        self._started = False
-
-    def __enter__(self) -> "DtpmEmulatedRig":
-        return self.start()
-
-    def __exit__(self, *exc) -> None:
-        self.stop()
-
-    def write_rig(self, path: str | Path) -> Path:
-        import os
-
-        if not self._started:
-            raise RuntimeError("start() the emulated rig before writing its rig file")
-        doc = dict(self.rig.doc)
-        doc["name"] = self.rig.name
+    def _point(self, doc: dict) -> None:
         doc["controller"] = {**doc["controller"], "port": self.controller.port}
-        path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_name(f".{path.name}.tmp")
-        tmp.write_text(f"# written by softenvs-hw emulate (pid {os.getpid()}): the DTPM controller of rig "
-                       f"{self.rig.name} on a pseudo-terminal; valid while that process runs\n"
-                       + yaml.safe_dump(doc, sort_keys=False), encoding="utf-8")
-        os.replace(tmp, path)
-        return path

@@ -35,37 +35,31 @@ Units: ms (valves), V (cords; mV on the wire), m (tip; 0.01 mm on the wire), s.
 
 from __future__ import annotations
 
-import logging
-import math
 import select
 import socket
 import threading
 import time
-import warnings
 import weakref
-from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Sequence
 
 import numpy as np
-import yaml
 
 from . import protocol
+from ._rigcore import EmulatedRigBase, RigBackend, check_dt, close_quietly, read_rig_yaml, rig_file_env, sleep_until
 from ._serial_io import SerialLink
 from .dtpm import decode as _decode
 from .dtpm import encode as _encode
-from .errors import (DeviceDisconnected, DeviceMismatch, DeviceProtocolError, DeviceRejected, DeviceTimeout,
-                     EStopLatched, HardwareError, RigError, SensorMissing)
+from .dtpm import clamp_whole, ping_until, transact
+from .errors import (DeviceDisconnected, DeviceMismatch, DeviceProtocolError, DeviceTimeout,
+                     EStopLatched, SensorMissing)
 from .protocol import MessageError, ProtocolError
 from .rig import _Section
-from .safety import ClampWarning, CommandError, as_vector
 
 __all__ = ["PAUL_ENV", "PV1_HOST_VERBS", "CT1_HOST_VERBS", "encode_pv1", "decode_pv1", "encode_ct1", "decode_ct1",
            "clamp_valve_ms", "PaulRig", "load_paul_rig", "is_paul_rig", "PaulValves", "PaulCamera",
            "PaulHardwareBackend", "make_paul_env", "PaulEmulatedRig"]
-
-log = logging.getLogger(__name__)
 
 PAUL_ENV = "PaulSegment-v0"
 PV1_HOST_VERBS = frozenset({"PULSE", "READ", "VENT", "ESTOP", "RESUME", "PING"})
@@ -93,17 +87,9 @@ def decode_ct1(line: bytes) -> protocol.Message:
 
 def clamp_valve_ms(x: Any, max_exhaust_ms: float, max_inflate_ms: float, *, stacklevel: int = 2) -> tuple[int, ...]:
     """Validate three signed valve times (ms) and return whole ms in [-max_exhaust_ms, max_inflate_ms]."""
-    v = as_vector(x, 3, "valve command", "ms")
-    bad = np.flatnonzero(~np.isfinite(v))
-    if bad.size:
-        raise CommandError(f"valve {int(bad[0]) + 1} time is {float(v[bad[0]])}; NaN and infinite times are refused")
-    c = np.clip(v, -max_exhaust_ms, max_inflate_ms)
-    out = np.flatnonzero(c != v)
-    if out.size:
-        parts = ", ".join(f"valve{i + 1} {v[i]:.6g}->{c[i]:.6g}" for i in out)
-        warnings.warn(ClampWarning(f"valve times clipped to the limits (ms): {parts}"), stacklevel=stacklevel)
-    ms = np.clip(np.rint(c), -math.floor(max_exhaust_ms), math.floor(max_inflate_ms)).astype(np.int64)
-    return tuple(int(t) for t in ms)
+    return clamp_whole(x, [-max_exhaust_ms] * 3, [max_inflate_ms] * 3, what="valve command", item="valve", unit="ms",
+                       refused="valve {i} time is {v}; NaN and infinite times are refused",
+                       clipped="valve times clipped to the limits", stacklevel=stacklevel + 1)
 
 
 # ---------------------------------------------------------------------------------- rig file
@@ -135,11 +121,7 @@ _EMULATE_KEYS = {"effects", "seed", "firmware_max_ms", "camera_fps", "noise"}
 
 
 def is_paul_rig(path: str | Path) -> bool:
-    try:
-        doc = yaml.safe_load(Path(path).read_text(encoding="utf-8"))
-    except (OSError, yaml.YAMLError):
-        return False
-    return isinstance(doc, dict) and doc.get("env") == PAUL_ENV
+    return rig_file_env(path) == PAUL_ENV
 
 
 def paul_rig_from_mapping(doc: Any, path: str | Path | None = None) -> PaulRig:
@@ -170,14 +152,7 @@ def paul_rig_from_mapping(doc: Any, path: str | Path | None = None) -> PaulRig:
 
 
 def load_paul_rig(path: str | Path) -> PaulRig:
-    path = Path(path)
-    try:
-        doc = yaml.safe_load(path.read_text(encoding="utf-8"))
-    except OSError as exc:
-        raise RigError(f"cannot read rig file {path}: {exc.strerror or exc}") from None
-    except yaml.YAMLError as exc:
-        raise RigError(f"rig file {path} is not valid YAML: {str(exc).splitlines()[0]}") from None
-    return paul_rig_from_mapping(doc, path)
+    return paul_rig_from_mapping(read_rig_yaml(path), Path(path))
 
 
 # ---------------------------------------------------------------------------------- valves
@@ -188,6 +163,7 @@ class PaulValves:
 
     def __init__(self, rig: PaulRig) -> None:
         self.rig, self.port = rig, rig.port
+        self.timeout_s, self.retries = rig.timeout_s, rig.retries
         self._lock = threading.RLock()
         self._seq = 0
         self._closed = False
@@ -267,21 +243,10 @@ class PaulValves:
             raise DeviceDisconnected(f"{self.port}: the valve controller is closed")
 
     def _transact(self, verb, values=(), *, retries=None, timeout_s=None):
-        return _transact(self, encode_pv1, decode_pv1, verb, values, retries, timeout_s)
+        return transact(self, encode_pv1, decode_pv1, verb, values, retries, timeout_s)
 
     def _handshake(self) -> tuple[int, float]:
-        deadline = time.monotonic() + self.rig.connect_timeout_s
-        last = "no reply"
-        while time.monotonic() < deadline:
-            try:
-                reply = self._transact("PING", retries=0,
-                                       timeout_s=min(self.rig.timeout_s, max(0.01, deadline - time.monotonic())))
-                break
-            except (DeviceTimeout, DeviceProtocolError) as exc:
-                last = str(exc)
-        else:
-            raise DeviceTimeout(f"no valid PING reply from {self.port} within {self.rig.connect_timeout_s:g} s; is the "
-                                f"PV1 firmware running? ({last})")
+        reply = ping_until(self, self.rig.connect_timeout_s, "PV1")
         try:
             if len(reply.fields) != 4 or reply.fields[0] != "PV1":
                 raise MessageError(f"expected 'PV1 3 <t_max_ms> <supply_mv>', got {reply.fields}")
@@ -295,52 +260,6 @@ class PaulValves:
             raise DeviceMismatch(f"{self.port}: the firmware opens a valve at most {t_max} ms, the rig file allows "
                                  f"{need} ms")
         return t_max, supply_mv / 1e3
-
-
-def _transact(dev, enc, dec, verb, values, retries, timeout_s):
-    """Send one RB1-framed command on ``dev._link`` and return its ACK (retries, NAK handling as RB1)."""
-    retries = dev.rig.retries if retries is None else retries
-    timeout_s = dev.rig.timeout_s if timeout_s is None else timeout_s
-    dev._seq = dev._seq % protocol.SEQ_MAX + 1
-    seq = dev._seq
-    line = enc(verb, seq, values)
-    dev._link.discard_input()
-    problems = []
-    for _ in range(1 + retries):
-        dev._link.write(line)
-        deadline = time.monotonic() + timeout_s
-        reply, problem = None, "timeout"
-        while True:
-            raw = dev._link.readline(deadline)
-            if not raw:
-                break
-            try:
-                msg = dec(raw)
-            except ProtocolError as exc:
-                problem = str(exc)
-                break
-            if msg.verb not in ("ACK", "NAK"):
-                problem = f"device sent a host command {msg.verb}"
-                break
-            if msg.seq == seq or (msg.verb == "NAK" and msg.seq == 0):
-                reply = msg
-                break
-        if reply is None:
-            problems.append(problem)
-            continue
-        if reply.verb == "ACK":
-            return reply
-        reason = reply.fields[0]
-        if reason in ("CRC", "FRAME"):
-            problems.append(f"NAK {reason}")
-            continue
-        if reason == "ESTOP":
-            raise EStopLatched(f"{dev.port} refused {verb} seq {seq}: emergency stop is latched; call resume()")
-        raise DeviceRejected(f"{dev.port} refused {verb} seq {seq}: NAK {reason}")
-    if all(p == "timeout" for p in problems):
-        raise DeviceTimeout(f"no reply from {dev.port} to {verb} seq {seq} after {1 + retries} attempt(s) of {timeout_s:g} s")
-    raise DeviceProtocolError(f"no valid reply from {dev.port} to {verb} seq {seq} after {1 + retries} attempt(s); "
-                              f"last: {problems[-1]}")
 
 
 # ---------------------------------------------------------------------------------- camera
@@ -425,7 +344,7 @@ class _Meas:
     noise_m = 0.0
 
 
-class PaulHardwareBackend:
+class PaulHardwareBackend(RigBackend):
     """The PAUL rig with the interface ``PaulSegmentEnv`` uses of ``PaulSimulator``.
 
     ``command(u)`` opens the valves for the signed times u (ms, clamped); ``settle(dt)``/``advance(dt)``
@@ -462,18 +381,14 @@ class PaulHardwareBackend:
             self.camera = PaulCamera(rig)
             self._read()
         except BaseException:
-            self._finalize(self.valves, self.camera)
+            close_quietly(self.valves, self.camera)
             self._closed = True
             raise
-        self._finalizer = weakref.finalize(self, PaulHardwareBackend._finalize, self.valves, self.camera)
+        self._finalizer = weakref.finalize(self, close_quietly, self.valves, self.camera)
 
     @classmethod
     def from_rig(cls, rig: str | Path | PaulRig, robot=None) -> "PaulHardwareBackend":
         return cls(rig if isinstance(rig, PaulRig) else load_paul_rig(rig), robot)
-
-    @property
-    def t(self) -> float:
-        return time.monotonic() - self._t0
 
     def reset(self, rng: np.random.Generator | None = None) -> None:
         """Vent (exhausts open for t_max), wait for it and ``rest_s``, restart the clock, read."""
@@ -481,7 +396,7 @@ class PaulHardwareBackend:
         with self._guard("reset"):
             self.valves.vent()
             self.commanded = np.zeros(3)
-            self._wait_until(self.valves.pulse_end_t + self.rig.rest_s)
+            sleep_until(self.valves.pulse_end_t + self.rig.rest_s)
             self._nominal.reset()
             self._t0 = time.monotonic()
             self._read()
@@ -496,24 +411,17 @@ class PaulHardwareBackend:
                 pass  # nominal model is for rendering only
 
     def advance(self, dt: float) -> None:
-        if isinstance(dt, bool) or not isinstance(dt, (int, float)) or not math.isfinite(dt) or dt < 0:
-            raise ValueError(f"dt must be a finite number of seconds >= 0, got {dt!r}")
-        self._wait_until(time.monotonic() + dt)
+        sleep_until(time.monotonic() + check_dt(dt))
 
     def settle(self, dt: float) -> None:
         """Quasi-static step: dt s pass (and the pulse ends), then read."""
         self.advance(dt)
-        self._wait_until(self.valves.pulse_end_t)
+        sleep_until(self.valves.pulse_end_t)
         self.solve_static()
 
     def solve_static(self) -> None:
         with self._guard("solve_static"):
             self._read()
-
-    def step_dynamic(self, u, period: float) -> None:
-        self.command(u)
-        self.advance(period)
-        self.solve_static()
 
     def tip_poses(self) -> tuple[np.ndarray, np.ndarray]:
         return self._tip[None, :].copy(), np.full((1, 3, 3), np.nan)
@@ -528,9 +436,6 @@ class PaulHardwareBackend:
     def inflation_state_ms(self) -> np.ndarray:
         return np.full(3, np.nan)
 
-    def effect_states(self) -> dict:
-        return {}
-
     def close(self) -> None:
         """Vent and release the port and the socket; raises if the vent was not confirmed."""
         if self._closed:
@@ -542,45 +447,8 @@ class PaulHardwareBackend:
         finally:
             self.camera.close()
 
-    @property
-    def closed(self) -> bool:
-        return self._closed
-
-    def __enter__(self) -> "PaulHardwareBackend":
-        return self
-
-    def __exit__(self, exc_type, *exc) -> None:
-        try:
-            self.close()
-        except Exception as close_exc:
-            if exc_type is None:
-                raise
-            log.error("closing the PAUL rig after %s failed: %s", exc_type.__name__, close_exc)
-
-    @staticmethod
-    def _finalize(valves, camera) -> None:
-        for obj in (valves, camera):
-            try:
-                if obj is not None:
-                    obj.close()
-            except Exception as exc:
-                log.error("closing %s failed: %s", type(obj).__name__, exc)
-
-    @contextmanager
-    def _guard(self, what: str):
-        if self._closed:
-            raise HardwareError(f"rig {self.rig.name}: the hardware backend is closed ({what})")
-        try:
-            yield
-        except CommandError:
-            raise
-        except HardwareError as exc:
-            raise type(exc)(f"{exc} [rig {self.rig.name}, during {what}: {self._vent_after_failure()}]") from None
-        except BaseException:
-            self._vent_after_failure()
-            raise
-
-    def _vent_after_failure(self) -> str:
+    def _after_failure(self) -> str:
+        """VENT (the safe state: deflated); what happened, for the error message."""
         v = self.valves
         if v is None or v.closed:
             return "valve controller closed"
@@ -589,10 +457,6 @@ class PaulHardwareBackend:
             return "bladders vented"
         except Exception as exc:
             return f"VENT FAILED ({exc})"
-
-    def _wait_until(self, t_end: float) -> None:
-        while (left := t_end - time.monotonic()) > 0:
-            time.sleep(min(left, 0.05))
 
     def _read(self) -> None:
         state, volts = self.valves.read()
@@ -619,7 +483,7 @@ def make_paul_env(rig: str | Path | PaulRig, **env_kwargs):
     return gym.make(PAUL_ENV, backend="hardware", rig=rig, **env_kwargs)
 
 
-class PaulEmulatedRig:
+class PaulEmulatedRig(EmulatedRigBase):
     """PAUL's valve controller (pty) and camera tracker (loopback UDP), both driven by one PaulSimulator
     (``hw_bridge.emulators.paul``). ``received_log``: JSON lines of every line the valve controller receives."""
 
@@ -634,39 +498,8 @@ class PaulEmulatedRig:
                                         log_path=received_log)
         self.camera = PaulCameraEmulator(self.sim, self.lock, fps=float(em.get("camera_fps", 30.0)), noise=noise)
         self.regulator = self.valves
-        self._started = False
+        self._emulators = (self.valves, self.camera)
 
-    def start(self) -> "PaulEmulatedRig":
-        self.valves.start()
-        self.camera.start()
-        self._started = True
-        return self
-
-    def stop(self) -> None:
-        self.camera.stop()
-        self.valves.stop()
-        self._started = False
-
-    def __enter__(self) -> "PaulEmulatedRig":
-        return self.start()
-
-    def __exit__(self, *exc) -> None:
-        self.stop()
-
-    def write_rig(self, path: str | Path) -> Path:
-        import os
-
-        if not self._started:
-            raise RuntimeError("start() the emulated rig before writing its rig file")
-        doc = dict(self.rig.doc)
-        doc["name"] = self.rig.name
+    def _point(self, doc: dict) -> None:
         doc["valves"] = {**doc["valves"], "port": self.valves.port}
         doc["camera"] = {**doc["camera"], "host": "127.0.0.1", "port": self.camera.port}
-        path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_name(f".{path.name}.tmp")
-        tmp.write_text(f"# written by softenvs-hw emulate (pid {os.getpid()}): the devices of rig {self.rig.name} on "
-                       "a pseudo-terminal and loopback UDP; valid while that process runs\n"
-                       + yaml.safe_dump(doc, sort_keys=False), encoding="utf-8")
-        os.replace(tmp, path)
-        return path

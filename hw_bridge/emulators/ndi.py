@@ -28,10 +28,11 @@ from __future__ import annotations
 import math
 import re
 import time
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field
 from typing import Callable, Mapping, Sequence
 
 from ..ndi import PORT_ENABLED, PORT_INITIALIZED, PORT_OCCUPIED, PORT_OUT_OF_VOLUME, crc16
+from ._line import check_switches
 from ._pty import PtyDevice
 
 __all__ = ["AuroraEmulator", "AuroraFaults", "ReceivedNdiCommand"]
@@ -102,10 +103,7 @@ class AuroraEmulator(PtyDevice):
 
     def inject(self, **switches: object) -> None:
         """Set fault switches by name (see :class:`AuroraFaults`), thread-safely."""
-        names = {f.name for f in fields(AuroraFaults)}
-        unknown = sorted(set(switches) - names)
-        if unknown:
-            raise ValueError(f"unknown fault switch(es) {unknown}; known: {sorted(names)}")
+        check_switches(AuroraFaults, switches)
         with self._lock:
             for name, value in switches.items():
                 setattr(self.faults, name, set(v.upper() for v in value) if name == "missing" else value)

@@ -7,28 +7,28 @@ the statics and reports the cords' voltages (the simulator's INA noise with ``no
 The camera answers TIP with the statics' tip (plus the simulator's camera noise) in 0.01 mm and a
 frame number that advances at ``fps``.
 
-Faults: the valve emulator has the regulator emulator's switches (``inject``: ``drop_replies``,
+Faults: the valve emulator is a :class:`~hw_bridge.emulators._line.LineDevice` (framing, NAKs,
+received-lines log, and the regulator emulator's switches: ``inject``: ``drop_replies``,
 ``garble_replies``, ``bad_crc_replies``, ``partial_replies``, ``nak_crc``, ``delay_s``,
-``disconnect_after``); the camera's (:class:`CameraFaults`): ``lost`` (answer LOST), ``freeze``
+``disconnect_after``); the reference firmware ``hw_bridge/firmware/paul_valves/paul_valves.ino``
+answers every line as it does. The camera's (:class:`CameraFaults`): ``lost`` (answer LOST), ``freeze``
 (frame number stops), ``drop_replies`` / ``garble_replies`` (count down), ``paused`` (no replies).
 """
 
 from __future__ import annotations
 
-import json
 import select
 import socket
 import threading
 import time
-from dataclasses import asdict, dataclass, fields
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from .. import paul
-from ..protocol import ChecksumError, FrameError, MessageError, ProtocolError, seq_of
-from ._pty import PtyDevice
-from .regulator import RegulatorFaults
+from ..protocol import ProtocolError
+from ._line import LineDevice, check_switches
 
 __all__ = ["paul_simulator", "PaulValveEmulator", "PaulCameraEmulator", "CameraFaults", "ReceivedPaulLine"]
 
@@ -57,142 +57,58 @@ class ReceivedPaulLine:
     error: str | None = None
 
 
-class PaulValveEmulator(PtyDevice):
+class PaulValveEmulator(LineDevice):
+    """PV1 valve controller on a pty: valve times clamped to +-``t_max_ms`` (ms), cords from ``sim``."""
+
+    decode = staticmethod(paul.decode_pv1)
+    encode = staticmethod(paul.encode_pv1)
+    record_type = ReceivedPaulLine
+    value_verb = "PULSE"
+    log_device = "valves"
+
     def __init__(self, sim, lock, *, t_max_ms: int = 1000, noise: bool = True, log_path: str | Path | None = None):
-        super().__init__(b"\n", 256)
+        super().__init__(log_path=log_path, max_line_bytes=256)
         self.sim, self.sim_lock = sim, lock
         self.t_max_ms = int(t_max_ms)
         self.noise = noise
-        self.faults = RegulatorFaults()
-        self.received: list[ReceivedPaulLine] = []
         self.state = "IDLE"
         self.busy_until = 0.0
         self.applied_ms: tuple[int, ...] | None = None
-        self._log_path = Path(log_path) if log_path is not None else None
-        self._log = None
-        self._n = 0
-        self._t_start = time.monotonic()
-
-    def start(self) -> "PaulValveEmulator":
-        self._t_start = time.monotonic()
-        if self._log_path is not None:
-            self._log = self._log_path.open("a", encoding="utf-8")
-        super().start()
-        return self
-
-    def on_stop(self) -> None:
-        with self._lock:
-            if self._log is not None:
-                self._log.close()
-                self._log = None
-
-    def inject(self, **switches) -> None:
-        names = {f.name for f in fields(RegulatorFaults)}
-        unknown = sorted(set(switches) - names)
-        if unknown:
-            raise ValueError(f"unknown fault switch(es) {unknown}; known: {sorted(names)}")
-        with self._lock:
-            for k, v in switches.items():
-                setattr(self.faults, k, v)
-
-    def commands(self, verb: str | None = None) -> list[ReceivedPaulLine]:
-        with self._lock:
-            return [c for c in self.received if c.error is None and (verb is None or c.verb == verb)]
-
-    def _record(self, rec: ReceivedPaulLine) -> None:
-        self.received.append(rec)
-        if self._log is not None:
-            d = {"device": "valves", **asdict(rec)}
-            d["t_s"] = round(rec.t_s - self._t_start, 6)  # s since the emulator started
-            self._log.write(json.dumps(d) + "\n")
-            self._log.flush()
-
-    def _reply(self, verb, seq, fields_=()) -> None:
-        line = paul.encode_pv1(verb, seq, fields_)
-        f = self.faults
-        if f.drop_replies > 0:
-            f.drop_replies -= 1
-            return
-        if f.garble_replies > 0:
-            f.garble_replies -= 1
-            mid = len(line) // 2
-            line = line[: mid - 1] + b"\xff\x00" + line[mid + 1:]
-        elif f.bad_crc_replies > 0:
-            f.bad_crc_replies -= 1
-            line = line[:-3] + f"{int(line[-3:-1], 16) ^ 0x5A:02X}".encode() + b"\n"
-        elif f.partial_replies > 0:
-            f.partial_replies -= 1
-            line = line[: len(line) // 2]
-        self.send(line, f.delay_s)
-
-    def handle_line(self, line: bytes, t: float) -> None:
-        wall = time.time()
-        raw = line.decode("ascii", errors="backslashreplace").rstrip("\r\n")
-        self._n += 1
-        try:
-            msg = paul.decode_pv1(line)
-        except ProtocolError as exc:
-            self._record(ReceivedPaulLine(t, wall, raw, None, None, (), str(exc)))
-            if self._disconnect_due():
-                return
-            reason = "CRC" if isinstance(exc, ChecksumError) else "FRAME" if isinstance(exc, FrameError) else "SYNTAX"
-            if isinstance(exc, MessageError) and "unknown verb" in str(exc):
-                reason = "VERB"
-            self._reply("NAK", seq_of(line.split(b" *")[0]), [reason])
-            return
-        values = msg.ints() if msg.verb == "PULSE" else ()
-        self._record(ReceivedPaulLine(t, wall, raw, msg.verb, msg.seq, values))
-        if self._disconnect_due():
-            return
-        if self.faults.nak_crc > 0:
-            self.faults.nak_crc -= 1
-            self._reply("NAK", msg.seq, ["CRC"])
-            return
-        self._execute(msg, values, t)
 
     def _execute(self, msg, values, t) -> None:
         verb, seq = msg.verb, msg.seq
         if verb == "PULSE":
             if len(values) != 3:
-                self._reply("NAK", seq, ["LEN"])
+                self.reply("NAK", seq, ["LEN"])
             elif self.state == "ESTOP":
-                self._reply("NAK", seq, ["ESTOP"])
+                self.reply("NAK", seq, ["ESTOP"])
             else:
                 applied = tuple(max(-self.t_max_ms, min(self.t_max_ms, v)) for v in values)
                 with self.sim_lock:
                     self.sim.command(np.asarray(applied, float))
                 self.applied_ms = applied
                 self.busy_until = t + max(abs(v) for v in applied) / 1e3
-                self._reply("ACK", seq, applied)
+                self.reply("ACK", seq, applied)
         elif verb in ("VENT", "ESTOP"):
             with self.sim_lock:
                 self.sim.command(np.full(3, -float(self.t_max_ms)))
             self.busy_until = t + self.t_max_ms / 1e3
             if verb == "ESTOP":
                 self.state = "ESTOP"
-            self._reply("ACK", seq)
+            self.reply("ACK", seq)
         elif verb == "RESUME":
             if self.state == "ESTOP":
                 self.state = "IDLE"
-            self._reply("ACK", seq)
+            self.reply("ACK", seq)
         elif verb == "READ":
             with self.sim_lock:
                 self.sim.settle(0.0)
                 v = self.sim.read_sensors(noise=self.noise)
             state = self.state if self.state == "ESTOP" else ("BUSY" if t < self.busy_until else "IDLE")
-            self._reply("ACK", seq, [state, *(int(round(x * 1e3)) for x in v)])
-        elif verb == "PING":
+            self.reply("ACK", seq, [state, *(int(round(x * 1e3)) for x in v)])
+        else:  # PING
             supply = self.sim.robot.sensors.supply_v
-            self._reply("ACK", seq, ["PV1", 3, self.t_max_ms, int(round(supply * 1e3))])
-        else:
-            self._reply("NAK", seq, ["VERB"])
-
-    def _disconnect_due(self) -> bool:
-        limit = self.faults.disconnect_after
-        if limit is not None and self._n >= limit:
-            self.disconnect()
-            return True
-        return False
+            self.reply("ACK", seq, ["PV1", 3, self.t_max_ms, int(round(supply * 1e3))])
 
 
 @dataclass
@@ -230,10 +146,7 @@ class PaulCameraEmulator:
         return self
 
     def inject(self, **switches) -> None:
-        names = {f.name for f in fields(CameraFaults)}
-        unknown = sorted(set(switches) - names)
-        if unknown:
-            raise ValueError(f"unknown fault switch(es) {unknown}; known: {sorted(names)}")
+        check_switches(CameraFaults, switches)
         with self._lock:
             if switches.get("freeze"):
                 self._frozen_frame = self._frame()

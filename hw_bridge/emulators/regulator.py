@@ -9,17 +9,11 @@ that follow the setpoint with first-order dynamics of time constant
 Every received line is decoded and recorded with its monotonic and wall time
 (s) in :attr:`RegulatorEmulator.received`, passed to ``on_received`` (a
 callable taking the :class:`ReceivedCommand`, called in the emulator thread)
-and, with ``log_path``, appended to a JSON-lines file. Fault switches (:class:`RegulatorFaults`, changed at run
-time with :meth:`RegulatorEmulator.inject`) count down per reply::
-
-    drop_replies      execute, send nothing
-    garble_replies    execute, send the reply with bytes overwritten (not ASCII)
-    bad_crc_replies   execute, send the reply with a wrong checksum
-    partial_replies   execute, send the first half of the reply, no newline
-    nak_crc           do not execute, answer NAK CRC (as if the line arrived corrupted)
-    delay_s           every reply leaves this many seconds late
-    disconnect_after  close the pty when this many lines have been received
-                      (the last one is recorded but neither executed nor answered)
+and, with ``log_path``, appended to a JSON-lines file. Framing, NAKs, the log and
+the fault switches (:class:`RegulatorFaults`: ``drop_replies``, ``garble_replies``,
+``bad_crc_replies``, ``partial_replies``, ``nak_crc``, ``delay_s``, ``disconnect_after``;
+changed at run time with :meth:`RegulatorEmulator.inject`) are
+:class:`~hw_bridge.emulators._line.LineDevice`'s, shared with the DT1 and PV1 emulators.
 
 Usage::
 
@@ -29,31 +23,19 @@ Usage::
 
 from __future__ import annotations
 
-import json
 import math
 import time
-from dataclasses import asdict, dataclass, fields
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable, Sequence
 
 from .. import protocol
-from ..protocol import ChecksumError, FrameError, MessageError, ProtocolError
-from ._pty import PtyDevice
+from ._line import LineDevice, LineFaults
 
 __all__ = ["RegulatorEmulator", "RegulatorFaults", "ReceivedCommand"]
 
-
-@dataclass
-class RegulatorFaults:
-    """Fault-injection switches; the integer ones count down once per affected reply."""
-
-    drop_replies: int = 0
-    garble_replies: int = 0
-    bad_crc_replies: int = 0
-    partial_replies: int = 0
-    nak_crc: int = 0
-    delay_s: float = 0.0
-    disconnect_after: int | None = None
+RegulatorFaults = LineFaults
+"""The fault switches (:class:`~hw_bridge.emulators._line.LineFaults`), under the name this module gave them."""
 
 
 @dataclass(frozen=True)
@@ -80,8 +62,13 @@ def _per_channel(name: str, value: int | Sequence[int], n: int) -> tuple[int, ..
     return tuple(values)
 
 
-class RegulatorEmulator(PtyDevice):
+class RegulatorEmulator(LineDevice):
     """Regulator bridge on a pty: ``n_channels`` regulators with limits in mbar and lag ``tau_s`` in s."""
+
+    decode = staticmethod(protocol.decode)
+    encode = staticmethod(protocol.encode)
+    record_type = ReceivedCommand
+    value_verb = "SET"
 
     def __init__(
         self,
@@ -95,7 +82,7 @@ class RegulatorEmulator(PtyDevice):
         faults: RegulatorFaults | None = None,
         on_received: Callable[[ReceivedCommand], None] | None = None,
     ) -> None:
-        super().__init__(b"\n", protocol.MAX_LINE_BYTES)
+        super().__init__(log_path=log_path, faults=faults, on_received=on_received)
         if not 1 <= n_channels <= protocol.MAX_CHANNELS:
             raise ValueError(f"n_channels must be in 1..{protocol.MAX_CHANNELS}, got {n_channels}")
         if tau_s <= 0 or watchdog_ms <= 0:
@@ -105,16 +92,9 @@ class RegulatorEmulator(PtyDevice):
         self.max_mbar = _per_channel("max_mbar", max_mbar, n_channels)
         self.tau_s = float(tau_s)
         self.watchdog_ms = int(watchdog_ms)
-        self.faults = faults if faults is not None else RegulatorFaults()
-        self.on_received = on_received
-        self.received: list[ReceivedCommand] = []
-        """Every received line, decoded, in arrival order."""
         self.watchdog_trips = 0
         """How often the device watchdog vented."""
         self.state = "VENTED"
-        self._log_path = Path(log_path) if log_path is not None else None
-        self._log_file = None
-        self._lines_received = 0
         now = time.monotonic()
         self._last_valid_t = now
         self._sp = [0.0] * n_channels  # setpoints, bar
@@ -122,22 +102,6 @@ class RegulatorEmulator(PtyDevice):
         self._t0 = now
 
     # -------------------------------------------------------------- public
-
-    def start(self) -> "RegulatorEmulator":
-        if self._log_path is not None:
-            self._log_file = self._log_path.open("a", encoding="utf-8")
-        super().start()
-        return self
-
-    def inject(self, **switches: object) -> None:
-        """Set fault switches by name (see :class:`RegulatorFaults`), thread-safely."""
-        names = {f.name for f in fields(RegulatorFaults)}
-        unknown = sorted(set(switches) - names)
-        if unknown:
-            raise ValueError(f"unknown fault switch(es) {unknown}; known: {sorted(names)}")
-        with self._lock:
-            for name, value in switches.items():
-                setattr(self.faults, name, value)
 
     def pressures_bar(self, t: float | None = None) -> tuple[float, ...]:
         """Measured pressure of each channel in bar at monotonic time ``t`` (default now)."""
@@ -152,11 +116,6 @@ class RegulatorEmulator(PtyDevice):
         with self._lock:
             return tuple(int(round(v * 1000)) for v in self._sp)
 
-    def commands(self, verb: str | None = None) -> list[ReceivedCommand]:
-        """Received commands that decoded, optionally only those with ``verb``."""
-        with self._lock:
-            return [c for c in self.received if c.error is None and (verb is None or c.verb == verb)]
-
     # -------------------------------------------------------------- device behaviour
 
     def _apply(self, setpoints_mbar: Sequence[int], t: float) -> None:
@@ -164,110 +123,41 @@ class RegulatorEmulator(PtyDevice):
         self._t0 = t
         self._sp = [v / 1000.0 for v in setpoints_mbar]
 
-    def _record(self, cmd: ReceivedCommand) -> None:
-        self.received.append(cmd)
-        if self.on_received is not None:
-            self.on_received(cmd)
-        if self._log_file is not None:
-            self._log_file.write(json.dumps(asdict(cmd)) + "\n")
-            self._log_file.flush()
-
-    def _reply(self, verb: str, seq: int, fields_: Sequence[object] = ()) -> None:
-        line = protocol.encode(verb, seq, fields_)
-        f = self.faults
-        if f.drop_replies > 0:
-            f.drop_replies -= 1
-            return
-        if f.garble_replies > 0:
-            f.garble_replies -= 1
-            mid = len(line) // 2
-            line = line[: mid - 1] + b"\xff\x00" + line[mid + 1 :]
-        elif f.bad_crc_replies > 0:
-            f.bad_crc_replies -= 1
-            crc = int(line[-3:-1], 16) ^ 0x5A
-            line = line[:-3] + f"{crc:02X}".encode() + b"\n"
-        elif f.partial_replies > 0:
-            f.partial_replies -= 1
-            line = line[: len(line) // 2]
-        self.send(line, f.delay_s)
-
-    def handle_line(self, line: bytes, t: float) -> None:
-        wall = time.time()
-        raw = line.decode("ascii", errors="backslashreplace").rstrip("\r\n")
-        self._lines_received += 1
-        try:
-            msg = protocol.decode(line)
-        except ProtocolError as exc:
-            self._record(ReceivedCommand(t, wall, raw, None, None, (), str(exc)))
-            if self._disconnect_due():
-                return
-            reason = "CRC" if isinstance(exc, ChecksumError) else "FRAME" if isinstance(exc, FrameError) else "SYNTAX"
-            if isinstance(exc, MessageError) and "unknown verb" in str(exc):
-                reason = "VERB"
-            self._reply("NAK", protocol.seq_of(line.split(b" *")[0]), [reason])
-            return
-        values = msg.ints() if msg.verb == "SET" else ()
-        self._record(ReceivedCommand(t, wall, raw, msg.verb, msg.seq, values))
-        if self._disconnect_due():
-            return
-        if self.faults.nak_crc > 0:
-            self.faults.nak_crc -= 1
-            self._reply("NAK", msg.seq, ["CRC"])
-            return
-        if msg.verb in protocol.DEVICE_VERBS:
-            self._reply("NAK", msg.seq, ["VERB"])
-            return
-        self._last_valid_t = t
-        self._execute(msg, values, t)
-
     def _execute(self, msg: protocol.Message, values: tuple[int, ...], t: float) -> None:
+        self._last_valid_t = t  # every valid line feeds the watchdog
         verb, seq = msg.verb, msg.seq
         if verb == "SET":
             if len(values) != self.n_channels:
-                self._reply("NAK", seq, ["LEN"])
+                self.reply("NAK", seq, ["LEN"])
             elif self.state == "ESTOP":
-                self._reply("NAK", seq, ["ESTOP"])
+                self.reply("NAK", seq, ["ESTOP"])
             else:
                 applied = [min(max(v, lo), hi) for v, lo, hi in zip(values, self.min_mbar, self.max_mbar)]
                 self._apply(applied, t)
                 self.state = "RUN"
-                self._reply("ACK", seq, applied)
+                self.reply("ACK", seq, applied)
         elif verb == "VENT":
             self._apply([0] * self.n_channels, t)
             if self.state != "ESTOP":
                 self.state = "VENTED"
-            self._reply("ACK", seq)
+            self.reply("ACK", seq)
         elif verb == "ESTOP":
             self._apply([0] * self.n_channels, t)
             self.state = "ESTOP"
-            self._reply("ACK", seq)
+            self.reply("ACK", seq)
         elif verb == "RESUME":
             if self.state == "ESTOP":
                 self.state = "VENTED"
-            self._reply("ACK", seq)
+            self.reply("ACK", seq)
         elif verb == "PING":
             ident = [protocol.PROTOCOL_VERSION, self.n_channels, self.watchdog_ms, *self.min_mbar, *self.max_mbar]
-            self._reply("ACK", seq, ident)
+            self.reply("ACK", seq, ident)
         elif verb == "STATUS":
             measured = [int(round(p * 1000)) for p in self.pressures_bar(t)]
-            self._reply("ACK", seq, [self.state, *measured])
-
-    def _disconnect_due(self) -> bool:
-        limit = self.faults.disconnect_after
-        if limit is not None and self._lines_received >= limit:
-            self.disconnect()
-            return True
-        return False
+            self.reply("ACK", seq, [self.state, *measured])
 
     def tick(self, t: float) -> None:
         if self.state == "RUN" and (t - self._last_valid_t) * 1000.0 > self.watchdog_ms:
             self._apply([0] * self.n_channels, t)
             self.state = "WDOG"
             self.watchdog_trips += 1
-
-    def on_stop(self) -> None:
-        with self._lock:
-            if self._log_file is not None:
-                self._log_file.close()
-                self._log_file = None
-

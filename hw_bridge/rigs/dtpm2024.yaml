@@ -21,7 +21,7 @@ settle:
   rest_s: 1.0
 emulate:                 # softenvs-hw emulate only
   effects: {payload: {mass_kg: 0.15}}
-  firmware_min_us: 1000  # compiled-in servo limits of the STM32 firmware
-  firmware_max_us: 2000
+  firmware_min_us: 1100  # compiled-in servo limits of the STM32 firmware (firmware/dtpm_controller)
+  firmware_max_us: 1700
   load_noise_kg: 5.0e-4
   seed: 0

@@ -195,7 +195,7 @@ def test_estop_latches_until_resume(dtpm_rig):
 def test_firmware_narrower_than_the_rig_or_other_encoders_is_refused(dtpm_rig, tmp_path):
     emu, rig = dtpm_rig()
     emu.controller.min_us = (1200, 1100)  # firmware compiled with a narrower range than the rig file
-    with pytest.raises(DeviceMismatch, match=r"servo 1: rig limits 1100..1700 us exceed the firmware's 1200..2000 us"):
+    with pytest.raises(DeviceMismatch, match=r"servo 1: rig limits 1100..1700 us exceed the firmware's 1200..1700 us"):
         DtpmController(load_dtpm_rig(rig))
     emu.controller.min_us = (1000, 1000)
     doc = yaml.safe_load(Path(rig).read_text())

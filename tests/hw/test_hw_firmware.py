@@ -19,8 +19,10 @@ from hw_bridge import protocol
 from hw_bridge.emulators import RegulatorEmulator
 
 ROOT = Path(__file__).resolve().parents[2]
-SKETCH = ROOT / "hw_bridge" / "firmware" / "regulator_bridge" / "regulator_bridge.ino"
+FIRMWARE = ROOT / "hw_bridge" / "firmware"
+SKETCH = FIRMWARE / "regulator_bridge" / "regulator_bridge.ino"
 SHIM = Path(__file__).resolve().parent / "firmware_shim"
+LIBRARY = FIRMWARE / "libraries" / "RB1Line" / "src"
 
 CXX = shutil.which("g++") or shutil.which("clang++")
 pytestmark = pytest.mark.skipif(CXX is None, reason="no C++ compiler to build the sketch for the host")
@@ -28,6 +30,41 @@ pytestmark = pytest.mark.skipif(CXX is None, reason="no C++ compiler to build th
 
 def sealed(body: bytes) -> bytes:
     return body + b" *" + f"{protocol.crc8(body):02X}".encode() + b"\n"
+
+
+def damaged(encode, verb: str, fields_: list, fieldless: str) -> list[bytes]:
+    """Lines every RB1-framed device answers the same way (NAK FRAME, CRC, SYNTAX, VERB; two valid ones),
+    built on ``verb`` with ``fields_`` and on the protocol's ``fieldless`` verb (READ, STATUS)."""
+    good = encode(verb, 30, fields_)
+    body = good[:-5]
+    return [
+        body + b" *%02X\n" % (protocol.crc8(body) ^ 0x5A),  # CRC
+        body + b"\n",  # FRAME: no checksum field; the seq is still read
+        fieldless.encode() + b" 31\n",  # FRAME: a fieldless line without checksum (seq 31)
+        body + b" *ab\n",  # FRAME: lower-case hex
+        body + b" *ABC\n",  # FRAME: three hex digits
+        b"PI\xffNG 32 *00\n",  # FRAME: not ASCII
+        b"PING\x00 33 *00\n",  # FRAME: a NUL byte
+        b"PING 34\r\r\n",  # FRAME: a stray CR
+        b"\n",  # FRAME: empty
+        verb.encode() + b" 35 " + b"1" * 300 + b"\n",  # FRAME: too long
+        b"X" * 300 + b"\n",  # FRAME: too long, no seq
+        sealed(body.replace(b" 30", b"  36", 1)),  # SYNTAX: double space
+        sealed(body + b" "),  # SYNTAX: trailing space
+        sealed(fieldless.encode() + b" x"),  # SYNTAX: seq not a number
+        sealed(fieldless.encode() + b" 65536"),  # SYNTAX: seq out of range
+        sealed(fieldless.encode() + b" 000012"),  # SYNTAX: six digits
+        sealed(fieldless.encode() + b" 37 extra"),  # SYNTAX: fields on a fieldless command
+        sealed(b"PING 38 +1"),  # SYNTAX: '+' is no field character
+        sealed(b""),  # SYNTAX: empty body
+        sealed(b"NAK 39"),  # SYNTAX: NAK without reason
+        sealed(b"FLY 40"),  # VERB
+        sealed(b"SET 41 1 2"),  # VERB on DT1/PV1 (an RB1 verb); LEN on RB1
+        sealed(b"ACK 42"),  # VERB: a reply sent to the device
+        sealed(b"NAK 43 CRC"),  # VERB
+        sealed(b"PING 00044"),  # valid: leading zeros
+        sealed(b"PING 45").replace(b"\n", b"\r\n"),  # valid: CRLF
+    ]
 
 
 SCRIPT = [
@@ -47,6 +84,9 @@ SCRIPT = [
     sealed(b"FLY 12"),  # VERB
     protocol.encode("ACK", 13),  # VERB: a device verb sent to the device
     protocol.encode("STATUS", 14),
+    sealed(b"SET 22"),  # SYNTAX: SET without pressures
+    sealed(b"SET 23 " + b" ".join(b"1" for _ in range(17))),  # SYNTAX: more than 16 pressures
+    *damaged(protocol.encode, "SET", [1, 2, 3, 4, 5, 6], "STATUS"),
     protocol.encode("ESTOP", 15),
     protocol.encode_set(16, [500] * 6),  # NAK ESTOP
     protocol.encode("VENT", 17),
@@ -57,14 +97,20 @@ SCRIPT = [
 ]
 
 
-@pytest.fixture(scope="module")
-def firmware(tmp_path_factory) -> Path:
-    exe = tmp_path_factory.mktemp("fw") / "regulator_bridge_host"
-    cmd = [CXX, "-std=c++11", "-Wall", "-Wextra", f"-I{SHIM}", f'-DSKETCH="{SKETCH}"', "-o", str(exe), str(SHIM / "host_main.cpp")]
+def build(sketch: Path, out_dir: Path) -> Path:
+    """Compile ``sketch`` for the host against the shim and the RB1Line library; no warning allowed."""
+    exe = out_dir / f"{sketch.stem}_host"
+    cmd = [CXX, "-std=c++11", "-Wall", "-Wextra", f"-I{SHIM}", f"-I{LIBRARY}", f'-DSKETCH="{sketch}"', "-o", str(exe),
+           str(SHIM / "host_main.cpp")]
     result = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
     assert result.returncode == 0, result.stderr
     assert "warning" not in result.stderr, result.stderr
     return exe
+
+
+@pytest.fixture(scope="module")
+def firmware(tmp_path_factory) -> Path:
+    return build(SKETCH, tmp_path_factory.mktemp("fw"))
 
 
 def run_firmware(exe: Path, lines: list[bytes]) -> list[bytes]:
@@ -72,14 +118,19 @@ def run_firmware(exe: Path, lines: list[bytes]) -> list[bytes]:
     return [line + b"\n" for line in out.split(b"\n")[:-1]]
 
 
-def emulator_replies(lines: list[bytes]) -> list[bytes]:
+def serve(emulator, lines: list[bytes]) -> list[bytes]:
+    """The emulator's reply to each line, sent one at a time over its pty (a started emulator)."""
     replies = []
-    with RegulatorEmulator(n_channels=6, min_mbar=0, max_mbar=1600, watchdog_ms=1000) as emu:
-        with serial.Serial(emu.port, timeout=1.0) as raw:
-            for line in lines:
-                raw.write(line)
-                replies.append(raw.readline())
+    with serial.Serial(emulator.port, timeout=2.0) as raw:
+        for line in lines:
+            raw.write(line)
+            replies.append(raw.readline())
     return replies
+
+
+def emulator_replies(lines: list[bytes]) -> list[bytes]:
+    with RegulatorEmulator(n_channels=6, min_mbar=0, max_mbar=1600, watchdog_ms=1000) as emu:
+        return serve(emu, lines)
 
 
 def comparable(reply: bytes) -> protocol.Message:

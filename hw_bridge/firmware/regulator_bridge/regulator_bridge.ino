@@ -8,7 +8,9 @@
 //   host:   SET <seq> <p1_mbar> ... <pN_mbar> *<crc8>\n   VENT|ESTOP|RESUME|PING|STATUS <seq> *<crc8>\n
 //   device: ACK <seq> [fields] *<crc8>\n                 NAK <seq> <reason> *<crc8>\n
 //
-// CRC-8/SMBUS (poly 0x07, init 0) over the bytes before " *", two upper-case hex digits.
+// CRC-8/SMBUS (poly 0x07, init 0) over the bytes before " *", two upper-case hex digits. The
+// framing (checks, NAK CRC/FRAME/SYNTAX/VERB) is the RB1Line library's (../libraries/RB1Line),
+// shared with the DT1 and PV1 sketches.
 //
 // Safety behaviour of this sketch:
 //   * every setpoint is clamped to MIN_MBAR..MAX_MBAR below, whatever the host sends;
@@ -22,6 +24,7 @@
 // 0 V setpoint makes both regulator types exhaust to atmosphere, which is "vent".
 
 #include <Arduino.h>
+#include <RB1Line.h>
 #include <stdio.h>
 #include <string.h>
 
@@ -47,59 +50,19 @@ const uint8_t PWM_BITS = 8;
 const uint8_t ADC_BITS = 10;
 #endif
 
-// ---------------------------------------------------------------- protocol constants
+// ---------------------------------------------------------------- protocol
 const char PROTOCOL_VERSION[] = "RB1";
-const size_t MAX_LINE = 256;        // bytes including '\n', as MAX_LINE_BYTES on the host
-const long MAX_ABS_MBAR = 99999L;
+const char *const VERBS[] = {"SET", "VENT", "ESTOP", "RESUME", "PING", "STATUS"};
+const rb1::Protocol RB1 = {VERBS, 6, "SET", 1, 16};  // SET carries 1..16 pressures on the wire
 
 enum State { VENTED, RUN, WDOG, ESTOP_LATCHED };
 
-char rxLine[MAX_LINE + 1];
-size_t rxLen = 0;
-bool rxOverflow = false;
 long setpoint[N_CHANNELS];
 State state = VENTED;
 unsigned long lastValidMs = 0;
+rb1::Receiver receiver;
 
 // ---------------------------------------------------------------- helpers
-uint8_t crc8(const char *data, size_t n) {
-  uint8_t crc = 0;
-  for (size_t i = 0; i < n; i++) {
-    crc ^= (uint8_t)data[i];
-    for (uint8_t b = 0; b < 8; b++) {
-      crc = (crc & 0x80) ? (uint8_t)((crc << 1) ^ 0x07) : (uint8_t)(crc << 1);
-    }
-  }
-  return crc;
-}
-
-void sendLine(const char *body) {
-  char tail[6];
-  snprintf(tail, sizeof(tail), " *%02X", crc8(body, strlen(body)));
-  Serial.print(body);
-  Serial.print(tail);
-  Serial.print('\n');
-}
-
-void sendNak(unsigned int seq, const char *reason) {
-  char body[32];
-  snprintf(body, sizeof(body), "NAK %u %s", seq, reason);
-  sendLine(body);
-}
-
-void sendAck(unsigned int seq) {
-  char body[16];
-  snprintf(body, sizeof(body), "ACK %u", seq);
-  sendLine(body);
-}
-
-// Appends " <value>" to body; returns false when it does not fit.
-bool appendLong(char *body, size_t size, long value) {
-  size_t len = strlen(body);
-  int n = snprintf(body + len, size - len, " %ld", value);
-  return n > 0 && (size_t)n < size - len;
-}
-
 const char *stateName() {
   switch (state) {
     case RUN: return "RUN";
@@ -136,138 +99,57 @@ long measuredMbar(uint8_t ch) {
   return (raw * FULL_SCALE_MBAR + top / 2) / top;
 }
 
-bool isDigits(const char *s, size_t maxLen) {
-  size_t n = strlen(s);
-  if (n == 0 || n > maxLen) return false;
-  for (size_t i = 0; i < n; i++) {
-    if (s[i] < '0' || s[i] > '9') return false;
-  }
-  return true;
-}
-
-// Parses "-?[0-9]{1,5}"; false on anything else.
-bool parseMbar(const char *s, long *out) {
-  bool neg = (s[0] == '-');
-  const char *digits = neg ? s + 1 : s;
-  if (!isDigits(digits, 5)) return false;
-  long v = atol(digits);
-  if (v > MAX_ABS_MBAR) return false;
-  *out = neg ? -v : v;
-  return true;
-}
-
-// Seq of a damaged line, 0 when unreadable (the host then matches on the NAK alone).
-unsigned int bestEffortSeq(const char *line) {
-  const char *sp = strchr(line, ' ');
-  if (sp == NULL) return 0;
-  char tok[6];
-  size_t n = 0;
-  for (const char *p = sp + 1; *p >= '0' && *p <= '9' && n < 5; p++) tok[n++] = *p;
-  tok[n] = '\0';
-  if (n == 0) return 0;
-  long v = atol(tok);
-  return (v >= 0 && v <= 65535L) ? (unsigned int)v : 0;
-}
-
 // ---------------------------------------------------------------- commands
-void handleSet(unsigned int seq, char **fields, uint8_t nFields) {
-  if (nFields != N_CHANNELS) { sendNak(seq, "LEN"); return; }
-  if (state == ESTOP_LATCHED) { sendNak(seq, "ESTOP"); return; }
-  long values[N_CHANNELS];
+void handleSet(const rb1::Command &cmd) {
+  if (cmd.nFields != N_CHANNELS) { rb1::sendNak(cmd.seq, "LEN"); return; }
+  if (state == ESTOP_LATCHED) { rb1::sendNak(cmd.seq, "ESTOP"); return; }
+  char body[rb1::MAX_LINE];
+  snprintf(body, sizeof(body), "ACK %u", cmd.seq);
   for (uint8_t ch = 0; ch < N_CHANNELS; ch++) {
-    if (!parseMbar(fields[ch], &values[ch])) { sendNak(seq, "SYNTAX"); return; }
-  }
-  char body[MAX_LINE];
-  snprintf(body, sizeof(body), "ACK %u", seq);
-  for (uint8_t ch = 0; ch < N_CHANNELS; ch++) {
-    setpoint[ch] = clampMbar(values[ch], ch);
-    appendLong(body, sizeof(body), setpoint[ch]);
+    long v;
+    rb1::parseInt5(cmd.fields[ch], &v);  // the decoder checked the integers
+    setpoint[ch] = clampMbar(v, ch);
+    rb1::appendLong(body, sizeof(body), setpoint[ch]);
   }
   writeOutputs();
   state = RUN;
-  sendLine(body);
+  rb1::sendLine(body);
 }
 
 void handlePing(unsigned int seq) {
-  char body[MAX_LINE];
+  char body[rb1::MAX_LINE];
   snprintf(body, sizeof(body), "ACK %u %s %u %lu", seq, PROTOCOL_VERSION, (unsigned int)N_CHANNELS, WATCHDOG_MS);
-  for (uint8_t ch = 0; ch < N_CHANNELS; ch++) appendLong(body, sizeof(body), MIN_MBAR[ch]);
-  for (uint8_t ch = 0; ch < N_CHANNELS; ch++) appendLong(body, sizeof(body), MAX_MBAR[ch]);
-  sendLine(body);
+  for (uint8_t ch = 0; ch < N_CHANNELS; ch++) rb1::appendLong(body, sizeof(body), MIN_MBAR[ch]);
+  for (uint8_t ch = 0; ch < N_CHANNELS; ch++) rb1::appendLong(body, sizeof(body), MAX_MBAR[ch]);
+  rb1::sendLine(body);
 }
 
 void handleStatus(unsigned int seq) {
-  char body[MAX_LINE];
+  char body[rb1::MAX_LINE];
   snprintf(body, sizeof(body), "ACK %u %s", seq, stateName());
-  for (uint8_t ch = 0; ch < N_CHANNELS; ch++) appendLong(body, sizeof(body), measuredMbar(ch));
-  sendLine(body);
+  for (uint8_t ch = 0; ch < N_CHANNELS; ch++) rb1::appendLong(body, sizeof(body), measuredMbar(ch));
+  rb1::sendLine(body);
 }
 
-void processLine(char *line) {
-  size_t len = strlen(line);
-  if (len > 0 && line[len - 1] == '\r') line[--len] = '\0';
-  for (size_t i = 0; i < len; i++) {
-    if (line[i] < 0x20 || line[i] > 0x7E) { sendNak(bestEffortSeq(line), "FRAME"); return; }
-  }
-  // Split off the checksum field: the last " *".
-  char *star = NULL;
-  for (size_t i = len; i >= 2; i--) {
-    if (line[i - 1] == '*' && line[i - 2] == ' ') { star = line + i - 2; break; }
-  }
-  if (star == NULL || strlen(star) != 4) { sendNak(bestEffortSeq(line), "FRAME"); return; }
-  char *crcText = star + 2;
-  for (uint8_t i = 0; i < 2; i++) {
-    char c = crcText[i];
-    if (!((c >= '0' && c <= '9') || (c >= 'A' && c <= 'F'))) { sendNak(bestEffortSeq(line), "FRAME"); return; }
-  }
-  *star = '\0';
-  if ((uint8_t)strtoul(crcText, NULL, 16) != crc8(line, strlen(line))) {
-    sendNak(bestEffortSeq(line), "CRC");
-    return;
-  }
-  unsigned int guessSeq = bestEffortSeq(line);
-  // Tokens separated by single spaces.
-  char *tokens[2 + N_CHANNELS + 1];
-  uint8_t nTokens = 0;
-  char *p = line;
-  while (true) {
-    char *sp = strchr(p, ' ');
-    if (sp != NULL) *sp = '\0';
-    if (*p == '\0' || nTokens >= sizeof(tokens) / sizeof(tokens[0])) {
-      sendNak(guessSeq, *p == '\0' ? "SYNTAX" : "LEN");
-      return;
-    }
-    tokens[nTokens++] = p;
-    if (sp == NULL) break;
-    p = sp + 1;
-  }
-  if (nTokens < 2 || !isDigits(tokens[1], 5) || atol(tokens[1]) > 65535L) { sendNak(0, "SYNTAX"); return; }
-  unsigned int seq = (unsigned int)atol(tokens[1]);
-  const char *verb = tokens[0];
-  uint8_t nFields = nTokens - 2;
-  bool knownVerb = !strcmp(verb, "SET") || !strcmp(verb, "VENT") || !strcmp(verb, "ESTOP") ||
-                   !strcmp(verb, "RESUME") || !strcmp(verb, "PING") || !strcmp(verb, "STATUS");
-  if (!knownVerb) { sendNak(seq, "VERB"); return; }
-  if (strcmp(verb, "SET") != 0 && nFields != 0) { sendNak(seq, "SYNTAX"); return; }
-
+void handle(const rb1::Command &cmd) {
   lastValidMs = millis();  // any valid line feeds the watchdog
-  if (!strcmp(verb, "SET")) {
-    handleSet(seq, tokens + 2, nFields);
-  } else if (!strcmp(verb, "VENT")) {
+  if (!strcmp(cmd.verb, "SET")) {
+    handleSet(cmd);
+  } else if (!strcmp(cmd.verb, "VENT")) {
     ventAll();
     if (state != ESTOP_LATCHED) state = VENTED;
-    sendAck(seq);
-  } else if (!strcmp(verb, "ESTOP")) {
+    rb1::sendAck(cmd.seq);
+  } else if (!strcmp(cmd.verb, "ESTOP")) {
     ventAll();
     state = ESTOP_LATCHED;
-    sendAck(seq);
-  } else if (!strcmp(verb, "RESUME")) {
+    rb1::sendAck(cmd.seq);
+  } else if (!strcmp(cmd.verb, "RESUME")) {
     if (state == ESTOP_LATCHED) state = VENTED;
-    sendAck(seq);
-  } else if (!strcmp(verb, "PING")) {
-    handlePing(seq);
+    rb1::sendAck(cmd.seq);
+  } else if (!strcmp(cmd.verb, "PING")) {
+    handlePing(cmd.seq);
   } else {
-    handleStatus(seq);
+    handleStatus(cmd.seq);
   }
 }
 
@@ -287,23 +169,7 @@ void setup() {
 }
 
 void loop() {
-  while (Serial.available() > 0) {
-    char c = (char)Serial.read();
-    if (c == '\n') {
-      if (rxOverflow) {
-        sendNak(0, "FRAME");
-      } else {
-        rxLine[rxLen] = '\0';
-        processLine(rxLine);
-      }
-      rxLen = 0;
-      rxOverflow = false;
-    } else if (rxLen < MAX_LINE - 1) {
-      rxLine[rxLen++] = c;
-    } else {
-      rxOverflow = true;
-    }
-  }
+  receiver.poll(RB1, handle);
   if (state == RUN && (unsigned long)(millis() - lastValidMs) > WATCHDOG_MS) {
     ventAll();
     state = WDOG;

@@ -2,21 +2,24 @@
 
 Seed 003 tracks a rigid body at the end of every segment of the trunk arm with OptiTrack
 (Motive, 100 frames/s) and Motive also relays the NI DAQ's analog inputs (the strip voltages,
-1000 Hz) to its clients. The PyPI ``natnet`` package is not installed in this environment, so
-this module implements the subset itself (no dependency beyond the standard library and numpy).
+1000 Hz) to its clients. This module implements the subset itself (no dependency beyond the
+standard library and numpy); the PyPI ``natnet`` client decodes the emulator's frames identically
+but is not used here (hw_bridge/README.md, "NatNet versions", says why).
 
 **Packet layout** followed: NatNet 3.0/3.1 as unpacked by the NatNet SDK's Python sample
 ``NatNetClient.py`` (``__unpackMocapData``, ``__unpackRigidBody``, ``__unpackDevice``; the Linux
 translation github.com/b4be1/packet-client-linux, NatNetClient.py, is the one read for this
-module). All integers and floats are little-endian.
+module); the 2.x and 4.1 differences below as the PyPI ``natnet`` 0.3.0 client (``data_frame.py``)
+reads them, which the tests also use as an independent decoder of the emulator's frames.
+All integers and floats are little-endian.
 
     packet         uint16 message id, uint16 payload bytes, payload
-    message ids    0 NAT_CONNECT (client -> server, empty payload)
+    message ids    0 NAT_CONNECT (client -> server, payload ignored: "Ping\\0" or empty)
                    1 NAT_SERVERINFO (reply: char name[256], uint8 app_version[4],
                      uint8 natnet_version[4], further fields ignored)
                    7 NAT_FRAMEOFDATA
     frame of data  int32 frame number
-                   int32 n marker sets; each: name\\0, int32 n markers, n x float32[3]
+    (NatNet 3.x)   int32 n marker sets; each: name\\0, int32 n markers, n x float32[3]
                    int32 n unlabeled markers, n x float32[3]
                    int32 n rigid bodies; each: int32 id, float32 x y z (m),
                          float32 qx qy qz qw, float32 mean marker error (m),
@@ -32,9 +35,21 @@ module). All integers and floats are little-endian.
                    int16 frame params
                    (up to 4 trailing bytes, e.g. an end-of-data int32, are tolerated)
 
-Only NatNet 3.x streams are decoded (the version comes from the NAT_SERVERINFO reply to
-NAT_CONNECT); NatNet 2.x and 4.x lay frames out differently and raise ``DeviceMismatch``.
-Marker sets, markers, skeletons and force plates are parsed to stay aligned, then dropped.
+**Versions** (:class:`Layout`; the version is the one the server's NAT_SERVERINFO reply to
+NAT_CONNECT states, and every frame is decoded with it):
+
+- 2.7 <= v < 3.0: each rigid body carries, after its quaternion, int32 n markers, n x float32[3]
+  positions, n x int32 ids, n x float32 sizes (kept as ``RigidBody.markers_m``); labeled markers
+  have no residual; the suffix has no high-resolution stamps (timecode, sub, float64 timestamp,
+  int16 params); force plates from 2.9, devices from 2.11 (absent before: no DAQ channels).
+  Before 2.7 the timestamp is float32 and before 2.6 there is no tracking-valid bit: refused.
+- 3.0, 3.1 and 4.0: the layout above.
+- 4.1 and later 4.x: every section count is followed by a uint32 byte size of the section (checked:
+  a disagreeing size raises NatNetFormatError), and an *asset* section (int32 id, n rigid bodies as
+  3.x, n markers as labeled markers) comes between skeletons and labeled markers.
+- 5.x and later: ``DeviceMismatch`` (unknown layout; never guessed).
+
+Marker sets, markers, skeletons, assets and force plates are parsed to stay aligned, then dropped.
 
 **Units**: positions in m (Motive's streaming default), quaternions returned scalar first
 (w, x, y, z) although the wire order is (x, y, z, w), DAQ device samples as float32 volts.
@@ -68,7 +83,7 @@ import numpy as np
 from .errors import DeviceDisconnected, DeviceMismatch, DeviceProtocolError, DeviceTimeout, SensorMissing
 from .protocol import ProtocolError
 
-__all__ = ["NAT_CONNECT", "NAT_SERVERINFO", "NAT_FRAMEOFDATA", "COMMAND_PORT", "DATA_PORT", "MULTICAST_GROUP",
+__all__ = ["Layout", "supported", "NAT_CONNECT", "NAT_SERVERINFO", "NAT_FRAMEOFDATA", "COMMAND_PORT", "DATA_PORT", "MULTICAST_GROUP",
            "NatNetFormatError", "RigidBody", "NatNetFrame", "encode_packet", "decode_packet", "encode_frame",
            "decode_frame", "encode_server_info", "decode_server_info", "NatNetClient"]
 
@@ -85,7 +100,6 @@ _MAX_COUNT = 10_000
 
 _I32 = struct.Struct("<i")
 _HDR = struct.Struct("<HH")
-_RB = struct.Struct("<i3f4ff h")
 _SUFFIX = struct.Struct("<IId3Qh")
 
 
@@ -102,6 +116,8 @@ class RigidBody:
     quat_wxyz: np.ndarray
     mean_error_m: float = 0.0
     tracking_valid: bool = True
+    markers_m: np.ndarray | None = None
+    """Before NatNet 3.0 each body carries its markers' positions (n, 3) m; None from 3.0 on."""
 
 
 @dataclass(frozen=True)
@@ -147,33 +163,106 @@ def decode_server_info(payload: bytes) -> tuple[str, tuple[int, ...], tuple[int,
     return name, tuple(payload[256:260]), tuple(payload[260:264])
 
 
-def encode_frame(frame_number: int, rigid_bodies, devices: dict | None = None, timestamp_s: float = 0.0) -> bytes:
-    """A NAT_FRAMEOFDATA packet (NatNet 3.x layout above) with no markers, skeletons or force plates.
+_F32 = struct.Struct("<f")
+_RB_POSE = struct.Struct("<i3f4f")
+_LM3 = struct.Struct("<i3ffhf")  # labeled marker, 3.x+: id, position, size, params, residual
+_LM2 = struct.Struct("<i3ffh")  # 2.6 <= v < 3: no residual
+_SUFFIX2 = struct.Struct("<IIdh")  # 2.7 <= v < 3: no high-resolution stamps
 
-    ``rigid_bodies``: iterable of :class:`RigidBody`; ``devices``: {id: array (n_channels, n_samples) V}.
+
+@dataclass(frozen=True)
+class Layout:
+    """Which NatNet frame-of-data fields a protocol version carries (see the module docstring)."""
+
+    version: tuple[int, ...]
+
+    @property
+    def rb_markers(self) -> bool:  # per-body marker positions, ids, sizes: before 3.0 only
+        return self.version[:2] < (3, 0)
+
+    @property
+    def hires_stamps(self) -> bool:  # mid-exposure, data-received, transmit stamps; labeled-marker residual
+        return self.version[:2] >= (3, 0)
+
+    @property
+    def block_sizes(self) -> bool:  # a uint32 byte size after every section count
+        return self.version[:2] >= (4, 1)
+
+    @property
+    def assets(self) -> bool:  # the asset section between skeletons and labeled markers
+        return self.version[:2] >= (4, 1)
+
+    @property
+    def force_plates(self) -> bool:
+        return self.version[:2] >= (2, 9)
+
+    @property
+    def devices(self) -> bool:
+        return self.version[:2] >= (2, 11)
+
+
+def supported(version) -> bool:
+    """True for the NatNet versions decoded here: 2.7 to 4.x (2.7: tracking-valid bit and float64 timestamp)."""
+    v = tuple(version)[:2]
+    return (2, 7) <= v < (5, 0)
+
+
+def _layout(version) -> Layout:
+    v = tuple(int(x) for x in version) + (0,) * (4 - len(tuple(version)))
+    if not supported(v):
+        raise NatNetFormatError(f"NatNet {'.'.join(map(str, v))} frames are not decoded (2.7 to 4.x are)")
+    return Layout(v)
+
+
+def _section(lay: Layout, items: list[bytes]) -> bytes:
+    body = b"".join(items)
+    return _I32.pack(len(items)) + (_I32.pack(len(body)) if lay.block_sizes else b"") + body
+
+
+def _rigid_body_bytes(rb: RigidBody, lay: Layout) -> bytes:
+    w, x, y, z = (float(v) for v in rb.quat_wxyz)
+    out = _RB_POSE.pack(int(rb.id), *(float(v) for v in rb.position_m), x, y, z, w)
+    if lay.rb_markers:
+        m = np.zeros((0, 3)) if rb.markers_m is None else np.asarray(rb.markers_m, float).reshape(-1, 3)
+        out += _I32.pack(len(m)) + m.astype("<f4").tobytes()
+        out += np.arange(1, len(m) + 1, dtype="<i4").tobytes() + np.full(len(m), 0.014, "<f4").tobytes()
+    return out + struct.pack("<fh", float(rb.mean_error_m), 1 if rb.tracking_valid else 0)
+
+
+def encode_frame(frame_number: int, rigid_bodies, devices: dict | None = None, timestamp_s: float = 0.0,
+                 version=(3, 1, 0, 0)) -> bytes:
+    """A NAT_FRAMEOFDATA packet in the layout of NatNet ``version`` with no marker sets, skeletons, assets,
+    labeled markers or force plates.
+
+    ``rigid_bodies``: iterable of :class:`RigidBody` (before 3.0 with their ``markers_m``);
+    ``devices``: {id: array (n_channels, n_samples) V} (needs 2.11 or later; dropped before).
     """
-    out = [_I32.pack(frame_number), _I32.pack(0), _I32.pack(0)]
-    bodies = list(rigid_bodies)
-    out.append(_I32.pack(len(bodies)))
-    for rb in bodies:
-        w, x, y, z = (float(v) for v in rb.quat_wxyz)
-        out.append(_RB.pack(int(rb.id), *(float(v) for v in rb.position_m), x, y, z, w, float(rb.mean_error_m),
-                            1 if rb.tracking_valid else 0))
-    out += [_I32.pack(0), _I32.pack(0), _I32.pack(0)]  # skeletons, labeled markers, force plates
-    devices = devices or {}
-    out.append(_I32.pack(len(devices)))
-    for dev_id, channels in devices.items():
-        ch = np.atleast_2d(np.asarray(channels, dtype="<f4"))
-        out.append(_I32.pack(int(dev_id)) + _I32.pack(ch.shape[0]))
-        for row in ch:
-            out.append(_I32.pack(row.size) + row.tobytes())
-    out.append(_SUFFIX.pack(0, 0, float(timestamp_s), 0, 0, 0, 0))
+    lay = _layout(version)
+    out = [_I32.pack(frame_number), _section(lay, []), _section(lay, [])]  # marker sets, unlabeled markers
+    out.append(_section(lay, [_rigid_body_bytes(rb, lay) for rb in rigid_bodies]))
+    out.append(_section(lay, []))  # skeletons
+    if lay.assets:
+        out.append(_section(lay, []))
+    out.append(_section(lay, []))  # labeled markers
+    if lay.force_plates:
+        out.append(_section(lay, []))
+    if lay.devices:
+        items = []
+        for dev_id, channels in (devices or {}).items():
+            ch = np.atleast_2d(np.asarray(channels, dtype="<f4"))
+            items.append(_I32.pack(int(dev_id)) + _I32.pack(ch.shape[0])
+                         + b"".join(_I32.pack(row.size) + row.tobytes() for row in ch))
+        out.append(_section(lay, items))
+    if lay.hires_stamps:
+        out.append(_SUFFIX.pack(0, 0, float(timestamp_s), 0, 0, 0, 0))
+    else:
+        out.append(_SUFFIX2.pack(0, 0, float(timestamp_s), 0))
     return encode_packet(NAT_FRAMEOFDATA, b"".join(out))
 
 
 class _Reader:
-    def __init__(self, data: bytes) -> None:
-        self.d, self.o = data, 0
+    def __init__(self, data: bytes, lay: Layout) -> None:
+        self.d, self.o, self.lay = data, 0, lay
 
     def take(self, n: int) -> bytes:
         if n < 0 or self.o + n > len(self.d):
@@ -191,6 +280,20 @@ class _Reader:
             raise NatNetFormatError(f"frame of data holds an implausible {what} count {n}")
         return n
 
+    def section(self, what: str):
+        """(count, end offset or None) of a section; 4.1+ carries the section's byte size after its count."""
+        n = self.count(what)
+        if not self.lay.block_sizes:
+            return n, None
+        size = self.i32()
+        if not 0 <= size <= len(self.d) - self.o:
+            raise NatNetFormatError(f"{what} section claims {size} bytes, {len(self.d) - self.o} are left")
+        return n, self.o + size
+
+    def end(self, what: str, end) -> None:
+        if end is not None and self.o != end:
+            raise NatNetFormatError(f"{what} section ends at byte {self.o}, its stated byte size at {end}")
+
     def name(self) -> None:
         end = self.d.find(b"\0", self.o, self.o + 256)
         if end < 0:
@@ -198,9 +301,15 @@ class _Reader:
         self.o = end + 1
 
     def rigid_body(self) -> RigidBody:
-        rid, px, py, pz, qx, qy, qz, qw, err, params = _RB.unpack(self.take(_RB.size))
+        rid, px, py, pz, qx, qy, qz, qw = _RB_POSE.unpack(self.take(_RB_POSE.size))
+        markers = None
+        if self.lay.rb_markers:
+            n = self.count("rigid body marker")
+            markers = np.frombuffer(self.take(12 * n), dtype="<f4").astype(float).reshape(n, 3)
+            self.take(8 * n)  # marker ids (int32) and sizes (float32)
+        err, params = struct.unpack("<fh", self.take(6))
         pos, q = np.array([px, py, pz]), np.array([qw, qx, qy, qz])
-        return RigidBody(rid, pos, q, float(err), bool(params & 0x01))
+        return RigidBody(rid, pos, q, float(err), bool(params & 0x01), markers)
 
     def channels(self) -> np.ndarray:
         rows = [np.frombuffer(self.take(4 * self.count("sample")), dtype="<f4").astype(float)
@@ -212,33 +321,61 @@ class _Reader:
         return out
 
 
-def decode_frame(payload: bytes, received_t: float = 0.0) -> NatNetFrame:
-    """Decode a NAT_FRAMEOFDATA payload (NatNet 3.x); NatNetFormatError if it is not one."""
-    r = _Reader(bytes(payload))
+def decode_frame(payload: bytes, received_t: float = 0.0, version=(3, 1, 0, 0)) -> NatNetFrame:
+    """Decode a NAT_FRAMEOFDATA payload laid out as NatNet ``version`` (2.7 to 4.x); NatNetFormatError if it
+    is not one (cut short, implausible counts, a 4.1+ section whose byte size disagrees, trailing bytes)."""
+    lay = _layout(version)
+    r = _Reader(bytes(payload), lay)
     number = r.i32()
-    for _ in range(r.count("marker set")):
+    n, end = r.section("marker set")
+    for _ in range(n):
         r.name()
         r.take(12 * r.count("marker"))
-    r.take(12 * r.count("unlabeled marker"))
+    r.end("marker set", end)
+    n, end = r.section("unlabeled marker")
+    r.take(12 * n)
+    r.end("unlabeled marker", end)
     bodies: dict[int, RigidBody] = {}
-    for _ in range(r.count("rigid body")):
+    n, end = r.section("rigid body")
+    for _ in range(n):
         rb = r.rigid_body()
         if rb.id in bodies:
             raise NatNetFormatError(f"frame {number} lists rigid body {rb.id} twice")
         bodies[rb.id] = rb
-    for _ in range(r.count("skeleton")):
+    r.end("rigid body", end)
+    n, end = r.section("skeleton")
+    for _ in range(n):
         r.i32()
         for _ in range(r.count("skeleton bone")):
             r.rigid_body()
-    r.take((4 + 12 + 4 + 2 + 4) * r.count("labeled marker"))
-    for _ in range(r.count("force plate")):
-        r.i32()
-        r.channels()
+    r.end("skeleton", end)
+    if lay.assets:
+        n, end = r.section("asset")
+        for _ in range(n):
+            r.i32()
+            r.take((_RB_POSE.size + 6) * r.count("asset rigid body"))
+            r.take(_LM3.size * r.count("asset marker"))
+        r.end("asset", end)
+    n, end = r.section("labeled marker")
+    r.take((_LM3.size if lay.hires_stamps else _LM2.size) * n)
+    r.end("labeled marker", end)
+    if lay.force_plates:
+        n, end = r.section("force plate")
+        for _ in range(n):
+            r.i32()
+            r.channels()
+        r.end("force plate", end)
     devices = {}
-    for _ in range(r.count("device")):
-        dev = r.i32()
-        devices[dev] = r.channels()
-    _, _, stamp, *_ = _SUFFIX.unpack(r.take(_SUFFIX.size))
+    if lay.devices:
+        n, end = r.section("device")
+        for _ in range(n):
+            dev = r.i32()
+            devices[dev] = r.channels()
+        r.end("device", end)
+    if lay.hires_stamps:
+        _, _, stamp, *_ = _SUFFIX.unpack(r.take(_SUFFIX.size))
+    else:
+        _, _, stamp, _ = _SUFFIX2.unpack(r.take(_SUFFIX2.size))
     if len(r.d) - r.o > 4:
         raise NatNetFormatError(f"frame {number} has {len(r.d) - r.o} unexpected trailing bytes")
     for rb in bodies.values():
@@ -252,7 +389,7 @@ def decode_frame(payload: bytes, received_t: float = 0.0) -> NatNetFrame:
 # ---------------------------------------------------------------------------------- client
 
 class NatNetClient:
-    """Reads rigid bodies (and NI-DAQ device channels) from a NatNet 3.x server over UDP.
+    """Reads rigid bodies (and NI-DAQ device channels) from a NatNet 2.7-4.x server over UDP.
 
     ``server``: IP of the Motive PC; ``command_port`` (1510); ``data_port``: local port the frames
     arrive on (1511 for Motive; 0: any free port, unicast only); ``multicast_group``: join it
@@ -290,7 +427,8 @@ class NatNetClient:
     # ------------------------------------------------------------------ public API
 
     def connect(self) -> tuple[int, ...]:
-        """Send NAT_CONNECT and wait for NAT_SERVERINFO; returns the NatNet version (3.x only)."""
+        """Send NAT_CONNECT and wait for NAT_SERVERINFO; returns the NatNet version the frames are then decoded
+        with (2.7 to 4.x; others raise DeviceMismatch)."""
         for _ in range(1 + self.retries):
             self._send(encode_packet(NAT_CONNECT, b""))
             deadline = time.monotonic() + self.timeout_s
@@ -306,9 +444,9 @@ class NatNetClient:
                 except NatNetFormatError:
                     self.bad_packets += 1
                     continue
-                if self.natnet_version[0] != 3:
+                if not supported(self.natnet_version):
                     raise DeviceMismatch(f"{self.where} streams NatNet {'.'.join(map(str, self.natnet_version))}; "
-                                         "hw_bridge.natnet decodes NatNet 3.x only")
+                                         "hw_bridge.natnet decodes NatNet 2.7 to 4.x")
                 return self.natnet_version
         raise DeviceTimeout(f"no NAT_SERVERINFO reply from {self.where} after {1 + self.retries} NAT_CONNECT(s) "
                             f"of {self.timeout_s:g} s; is Motive streaming?")
@@ -335,7 +473,7 @@ class NatNetClient:
                 msg, payload = decode_packet(pkt)
                 if msg != NAT_FRAMEOFDATA:
                     continue
-                frame = decode_frame(payload, time.monotonic())
+                frame = decode_frame(payload, time.monotonic(), self.natnet_version)
             except NatNetFormatError as exc:
                 self.bad_packets += 1
                 bad_run += 1

@@ -6,6 +6,10 @@ crash, a power cut after the row returned, or SIGKILL loses at most the row in f
 file that :func:`softenvs.logs.load_log` reads. Columns: ``t_s`` (s since the first sample),
 ``u1..uN`` (bar, the commands in force), ``<role>_{x,y,z}_mm`` (mm, base sensor frame). Closing
 rewrites the sidecar (atomically) with ``complete: true``, the row count and the reset times.
+
+:class:`TableRecorder` is the same append-and-fsync discipline for a robot's own log format (a
+fixed header whose first column is ``t_s``, e.g. the PAUL, DTPM and trunk logs of
+softenvs.robots.*.logfile): the rows load with that robot's log reader at any moment.
 """
 
 from __future__ import annotations
@@ -21,7 +25,7 @@ import numpy as np
 
 from softenvs.logs import FORMAT
 
-__all__ = ["Recorder", "RecordError"]
+__all__ = ["Recorder", "TableRecorder", "RecordError"]
 
 
 class RecordError(ValueError):
@@ -181,4 +185,97 @@ class Recorder:
         return self
 
     def __exit__(self, exc_type, exc, tb) -> None:
+        self.close()
+
+
+class TableRecorder:
+    """Append-only CSV with a fixed header (first column ``t_s``, s) and a JSON sidecar.
+
+    Same crash safety as :class:`Recorder`: the sidecar (``recorder.complete: false``) and the header
+    are on disk when the constructor returns; each :meth:`append` is one ``write`` plus ``fsync``.
+    ``t_s`` is written relative to the first row and forced to increase by at least 1 us (the logs'
+    readers reject non-increasing times). Non-finite values raise RecordError and write nothing.
+    ``meta``: the sidecar's fields (``format`` defaults to softenvs.logs.FORMAT).
+    """
+
+    def __init__(self, path: str | Path, columns: Sequence[str], meta: dict | None = None, *,
+                 overwrite: bool = False) -> None:
+        path = Path(path)
+        if path.suffix != ".csv":
+            path = path.with_suffix(".csv")
+        columns = [str(c) for c in columns]
+        if not columns or columns[0] != "t_s" or len(set(columns)) != len(columns):
+            raise RecordError(f"{path}: columns must be distinct and start with t_s, got {columns}")
+        self.path, self.sidecar, self.columns = path, path.with_suffix(".json"), columns
+        self.rows = 0
+        self._t_first: float | None = None
+        self._t_last = -math.inf
+        self._fd: int | None = None
+        self.meta = {"format": FORMAT, **(meta or {}),
+                     "recorder": {"started_utc": datetime.datetime.now(datetime.timezone.utc)
+                                  .isoformat(timespec="seconds"), "complete": False}}
+        try:
+            path.parent.mkdir(parents=True, exist_ok=True)
+            flags = os.O_WRONLY | os.O_CREAT | os.O_APPEND | (os.O_TRUNC if overwrite else os.O_EXCL)
+            self._fd = os.open(path, flags, 0o644)
+        except FileExistsError:
+            raise RecordError(f"{path} exists already; choose another log path (recordings are never overwritten)") from None
+        except OSError as exc:
+            raise RecordError(f"cannot create log {path}: {exc.strerror or exc}") from None
+        try:
+            _write_json_atomic(self.sidecar, self.meta)
+            _write_all(self._fd, (",".join(columns) + "\n").encode("ascii"))
+            os.fsync(self._fd)
+            _fsync_dir(path.parent)
+        except BaseException:
+            self.close_fd()
+            raise
+
+    @property
+    def closed(self) -> bool:
+        return self._fd is None
+
+    def append(self, t_s: float, values: Sequence[float]) -> float:
+        """Write one row (``t_s`` on any monotonic clock, s; ``values``: the other columns in order);
+        returns the row's ``t_s`` relative to the first row."""
+        if self._fd is None:
+            raise RecordError(f"{self.path}: the recorder is closed")
+        v = np.asarray(values, dtype=float).reshape(-1)
+        if v.shape != (len(self.columns) - 1,):
+            raise RecordError(f"{self.path}: a row needs {len(self.columns) - 1} values after t_s, got {v.shape[0]}")
+        if not (math.isfinite(t_s) and np.all(np.isfinite(v))):
+            bad = [c for c, x in zip(self.columns[1:], v) if not math.isfinite(x)]
+            raise RecordError(f"{self.path}: refusing a row with NaN or inf (t={t_s}, columns {bad})")
+        if self._t_first is None:
+            self._t_first = float(t_s)
+        rel = round(float(t_s) - self._t_first, 6)
+        if rel <= self._t_last:
+            rel = round(self._t_last + 1e-6, 6)
+        _write_all(self._fd, (",".join(f"{x:.6f}" for x in (rel, *v)) + "\n").encode("ascii"))
+        os.fsync(self._fd)
+        self._t_last = rel
+        self.rows += 1
+        return rel
+
+    def close(self, **meta: Any) -> None:
+        """Close the CSV; rewrite the sidecar with ``complete: true``, the row count and ``meta``."""
+        if self._fd is None:
+            return
+        self.close_fd()
+        self.meta.update(meta)
+        self.meta["recorder"] = {**self.meta["recorder"], "complete": True, "rows": self.rows,
+                                 "closed_utc": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")}
+        _write_json_atomic(self.sidecar, self.meta)
+
+    def close_fd(self) -> None:
+        if self._fd is not None:
+            try:
+                os.close(self._fd)
+            finally:
+                self._fd = None
+
+    def __enter__(self) -> "TableRecorder":
+        return self
+
+    def __exit__(self, *exc) -> None:
         self.close()

@@ -30,25 +30,23 @@ from __future__ import annotations
 
 import logging
 import math
-import os
 import threading
 import time
 import warnings
 import weakref
-from contextlib import contextmanager
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
 import mujoco
 import numpy as np
-import yaml
 
-from .errors import DeviceProtocolError, HardwareError, NotAtRest, RigError, SensorMissing
+from ._rigcore import EmulatedRigBase, HeldSetpoint, RigBackend, check_dt, close_quietly, read_rig_yaml, rig_file_env
+from .errors import NotAtRest, RigError
 from .natnet import NatNetClient
 from .regulator import RegulatorDriver
 from .rig import RegulatorLink, _Section
-from .safety import ClampWarning, CommandError, Limits, as_vector, clamp_command
+from .safety import ClampWarning, Limits, as_vector, clamp_command
 
 __all__ = ["TRUNK_ENV", "TrunkRig", "ManifoldConfig", "MocapConfig", "DaqConfig", "TrunkSettle", "TrunkEmulate",
            "load_trunk_rig", "is_trunk_rig", "Manifold", "TrunkHardwareBackend", "TrunkEmulatedRig", "make_trunk_env"]
@@ -174,11 +172,7 @@ def _kpa(sec: _Section, key: str, default=None) -> tuple[float, ...]:
 
 def is_trunk_rig(path: str | Path) -> bool:
     """True if the YAML rig file names ``env: TrunkArm-v0`` (unreadable files: False, load_rig reports them)."""
-    try:
-        doc = yaml.safe_load(Path(path).read_text(encoding="utf-8"))
-    except (OSError, yaml.YAMLError):
-        return False
-    return isinstance(doc, dict) and doc.get("env") == TRUNK_ENV
+    return rig_file_env(path) == TRUNK_ENV
 
 
 def trunk_rig_from_mapping(doc: Any, path: str | Path | None = None) -> TrunkRig:
@@ -223,8 +217,9 @@ def trunk_rig_from_mapping(doc: Any, path: str | Path | None = None) -> TrunkRig
                         local_ip=mc.text("local_ip", "0.0.0.0"), timeout_s=mc.number("timeout_s", 0.5),
                         retries=mc.integer("retries", 3), missing_retries=mc.integer("missing_retries", 3))
 
-    dq = _Section(src, "daq", top.get("daq"), {"device", "channels"}, {"device"})
-    daq = DaqConfig(dq.integer("device", 0), _int_list(dq, "channels", N_CHAMBERS, 0, 255, list(range(N_CHAMBERS))))
+    from .daq import daq_from_mapping  # kind natnet (DaqConfig) or nidaqmx (hw_bridge/daq.py)
+
+    daq = daq_from_mapping(src, top.get("daq"))
 
     settle = TrunkSettle()
     if top.get("settle") is not None:
@@ -248,14 +243,7 @@ def trunk_rig_from_mapping(doc: Any, path: str | Path | None = None) -> TrunkRig
 
 def load_trunk_rig(path: str | Path) -> TrunkRig:
     """Read and check a trunk arm rig file; RigError (one line naming file and key) if it cannot be used."""
-    path = Path(path)
-    try:
-        doc = yaml.safe_load(path.read_text(encoding="utf-8"))
-    except OSError as exc:
-        raise RigError(f"cannot read rig file {path}: {exc.strerror or exc}") from None
-    except yaml.YAMLError as exc:
-        raise RigError(f"rig file {path} is not valid YAML: {str(exc).splitlines()[0]}") from None
-    return trunk_rig_from_mapping(doc, path)
+    return trunk_rig_from_mapping(read_rig_yaml(path), Path(path))
 
 
 # ---------------------------------------------------------------------------------- manifold
@@ -326,7 +314,7 @@ class _NoNoise:
     rotvec_rad = np.zeros(3)
 
 
-class TrunkHardwareBackend:
+class TrunkHardwareBackend(HeldSetpoint, RigBackend):
     """The trunk arm rig with the interface ``TrunkArmEnv`` uses of ``TrunkSimulator``.
 
     ``command(u)`` sends kPa (clamped, :class:`Manifold`); ``advance(dt)`` waits dt s re-sending the
@@ -337,8 +325,11 @@ class TrunkHardwareBackend:
     are estimated from the voltages with the nominal strip law (``SensorSpec``); ``configuration()`` is
     Algorithm 1 on the measured frames. ``model``/``data``: a nominal TrunkSimulator at its statics of
     the measured pressures (rendering only; not fitted to the frames). Any failure inside a call vents
-    before the exception leaves; ``close()`` vents and releases the port and the socket.
+    before the exception leaves; ``close()`` vents and releases the port and the socket (failure guard and
+    watchdog feeding: :mod:`hw_bridge._rigcore`).
     """
+
+    _vent_target = "manifold"
 
     def __init__(self, rig: TrunkRig, robot=None) -> None:
         from softenvs.robots.trunk_arm import spec as tspec
@@ -371,7 +362,7 @@ class TrunkHardwareBackend:
         wd = rig.manifold.link.watchdog_s
         try:
             self.manifold = Manifold(rig)
-            self._feed_s = min(self.manifold.driver.device.watchdog_s / 4.0, (wd or math.inf) / 4.0, 0.25)
+            self._feed_s = self.feed_period(self.manifold.driver, wd)
             mc = rig.mocap
             self.mocap = NatNetClient(mc.server, mc.command_port, mc.data_port, multicast_group=mc.multicast_group,
                                       local_ip=mc.local_ip, timeout_s=mc.timeout_s, retries=mc.retries,
@@ -379,10 +370,10 @@ class TrunkHardwareBackend:
             self.mocap.connect()
             self._read()  # fail now, not in the first step, if a rigid body or the DAQ is unseen
         except BaseException:
-            self._close_quietly()
+            close_quietly(self.manifold, self.mocap)
             self._closed = True
             raise
-        self._finalizer = weakref.finalize(self, TrunkHardwareBackend._finalize, self.manifold, self.mocap)
+        self._finalizer = weakref.finalize(self, close_quietly, self.manifold, self.mocap)
 
     @classmethod
     def from_rig(cls, rig: str | Path | TrunkRig, robot=None) -> "TrunkHardwareBackend":
@@ -390,17 +381,12 @@ class TrunkHardwareBackend:
 
     # ------------------------------------------------------------------ backend protocol
 
-    @property
-    def t(self) -> float:
-        return time.monotonic() - self._t0
-
     def reset(self, rng: np.random.Generator | None = None) -> None:
         self.rng = rng if rng is not None else np.random.default_rng(0)
         st = self.rig.settle
         with self._guard("reset"):
             self.manifold.vent()
-            self.commanded = np.zeros(self.nu)
-            self._holding = False
+            self._release()
             deadline = time.monotonic() + st.vent_timeout_s
             while True:
                 p = self.manifold.measured_kpa()
@@ -417,14 +403,10 @@ class TrunkHardwareBackend:
 
     def command(self, u) -> None:
         with self._guard("command"):
-            self.commanded = self.manifold.set_kpa(u)
-            self._holding = True
-            self._last_feed = time.monotonic()
-            self._watchdog_trips = self.manifold.driver.watchdog_trips
+            self._hold(self.manifold.set_kpa(u))
 
     def advance(self, dt: float) -> None:
-        if isinstance(dt, bool) or not isinstance(dt, (int, float)) or not math.isfinite(dt) or dt < 0:
-            raise ValueError(f"dt must be a finite number of seconds >= 0, got {dt!r}")
+        check_dt(dt)
         with self._guard("advance"):
             end = time.monotonic() + dt
             while (left := end - time.monotonic()) > 1e-4:
@@ -436,11 +418,6 @@ class TrunkHardwareBackend:
     def solve_static(self) -> None:
         with self._guard("solve_static"):
             self._read()
-
-    def step_dynamic(self, u, period: float) -> None:
-        self.command(u)
-        self.advance(period)
-        self.solve_static()
 
     def measure(self, noise: bool = False) -> np.ndarray:
         self.solve_static()
@@ -479,9 +456,6 @@ class TrunkHardwareBackend:
         """Chamber pressures (kPa) the manifold reported at the last reading."""
         return self._effective.copy()
 
-    def effect_states(self) -> dict:
-        return {}
-
     def close(self) -> None:
         """Vent, close the manifold port and the NatNet socket; raises if the vent was not confirmed."""
         if self._closed:
@@ -494,71 +468,19 @@ class TrunkHardwareBackend:
         finally:
             if self.mocap is not None:
                 self.mocap.close()
-
-    @property
-    def closed(self) -> bool:
-        return self._closed
-
-    def __enter__(self) -> "TrunkHardwareBackend":
-        return self
-
-    def __exit__(self, exc_type, *exc) -> None:
-        try:
-            self.close()
-        except Exception as close_exc:
-            if exc_type is None:
-                raise
-            log.error("closing the trunk rig after %s failed: %s", exc_type.__name__, close_exc)
+            if getattr(self, "daq", None) is not None:
+                self.daq.close()
 
     # ------------------------------------------------------------------ internals
 
-    @staticmethod
-    def _finalize(manifold, mocap) -> None:
-        for obj in (manifold, mocap):
-            try:
-                if obj is not None:
-                    obj.close()
-            except Exception as exc:
-                log.error("closing %s failed: %s", type(obj).__name__, exc)
+    def _driver(self):
+        return self.manifold.driver
 
-    def _close_quietly(self) -> None:
-        self._finalize(self.manifold, self.mocap)
+    def _vent_device(self) -> Manifold | None:
+        return self.manifold
 
-    @contextmanager
-    def _guard(self, what: str):
-        if self._closed:
-            raise HardwareError(f"rig {self.rig.name}: the hardware backend is closed ({what})")
-        try:
-            yield
-        except CommandError:
-            raise  # nothing was sent
-        except HardwareError as exc:
-            raise type(exc)(f"{exc} [rig {self.rig.name}, during {what}: {self._vent_after_failure()}]") from None
-        except BaseException:
-            self._vent_after_failure()
-            raise
-
-    def _vent_after_failure(self) -> str:
-        self.commanded = np.zeros(self.nu)
-        self._holding = False
-        m = self.manifold
-        if m is None or m.closed:
-            return "manifold closed; the firmware watchdog vents it"
-        try:
-            m.vent()
-            return "pressures vented"
-        except Exception as exc:
-            return f"VENT FAILED ({exc}); the firmware watchdog vents within {m.driver.device.watchdog_s:g} s"
-
-    def _feed(self) -> None:
-        """Re-send the setpoint, unless the host watchdog vented since the last command (then raise: a
-        stalled control loop must command again, not be re-pressurised behind its back)."""
-        if self._holding:
-            if self.manifold.driver.watchdog_trips != self._watchdog_trips:
-                raise HardwareError(f"{self.manifold.port}: the host watchdog vented between calls (no command for "
-                                    f"{self.manifold.driver.watchdog_s:g} s); command again before waiting")
-            self.manifold.set_kpa(self.commanded)
-        self._last_feed = time.monotonic()
+    def _resend(self) -> None:
+        self.manifold.set_kpa(self.commanded)
 
     def _sleep(self, seconds: float) -> None:
         end = time.monotonic() + seconds
@@ -571,20 +493,11 @@ class TrunkHardwareBackend:
         mc, dq = self.rig.mocap, self.rig.daq
         roles = {"base": mc.base, **{f"S{i + 1}": rid for i, rid in enumerate(mc.frames)}}
         frame, bodies = self.mocap.rigid_bodies(roles)
-        dev = frame.devices.get(dq.device)
-        if dev is None:
-            raise SensorMissing(f"{self.mocap.where}: DAQ device {dq.device} absent from frame {frame.frame_number} "
-                                f"(devices: {sorted(frame.devices) or 'none'}); is the DAQ enabled in Motive?")
-        if dev.shape[0] <= max(dq.channels):
-            raise SensorMissing(f"{self.mocap.where}: DAQ device {dq.device} streams {dev.shape[0]} channel(s); the "
-                                f"rig reads channel {max(dq.channels)}")
-        with np.errstate(all="ignore"):
-            V = np.nanmean(dev[list(dq.channels)], axis=1) if dev.shape[1] else np.full(N_CHAMBERS, np.nan)
-        bad = np.flatnonzero(~np.isfinite(V) | (np.abs(V) > DAQ_RANGE_V))
-        if bad.size:
-            i = int(bad[0])
-            raise DeviceProtocolError(f"{self.mocap.where}: DAQ channel {dq.channels[i]} (strip {i + 1}) reads {float(V[i]):g} V "
-                                      f"in frame {frame.frame_number}, outside the +-{DAQ_RANGE_V:g} V input range")
+        if getattr(self, "daq", None) is None:
+            from .daq import open_daq
+
+            self.daq = open_daq(dq)  # the NatNet device, or NI-DAQmx on this host (hw_bridge/daq.py)
+        V = self.daq.read_volts(frame, self.mocap.where)
         b = bodies["base"]
         Rb = _quat_to_mat(b.quat_wxyz)
         pos, rot = np.empty((N_FRAMES, 3)), np.empty((N_FRAMES, 3, 3))
@@ -616,7 +529,7 @@ def make_trunk_env(rig: str | Path | TrunkRig, **env_kwargs):
 
 # ---------------------------------------------------------------------------------- emulator
 
-class TrunkEmulatedRig:
+class TrunkEmulatedRig(EmulatedRigBase):
     """The trunk rig emulated: the manifold (RegulatorEmulator with 16 lines, pty) and Motive (NatNet
     emulator on loopback UDP) driven by a softenvs TrunkSimulator.
 
@@ -635,6 +548,9 @@ class TrunkEmulatedRig:
         from .emulators import NatNetEmulator, RegulatorEmulator
 
         self.rig = rig if isinstance(rig, TrunkRig) else load_trunk_rig(rig)
+        if getattr(self.rig.daq, "kind", "natnet") != "natnet":
+            raise RigError(f"{self.rig.path}: daq.kind {self.rig.daq.kind} cannot be emulated (the emulator streams "
+                           "the DAQ as a NatNet device: use kind natnet)")
         em, m = self.rig.emulate, self.rig.manifold
         self.sim = TrunkSimulator(robot or tspec.RobotSpec(), [], Measurement(noise_m=em.noise_m))
         self.sim.reset(np.random.default_rng(em.seed))
@@ -651,55 +567,32 @@ class TrunkEmulatedRig:
         self.regulator = RegulatorEmulator(n_channels=m.lines, min_mbar=0, max_mbar=int(round(em.firmware_max_kpa * 10)),
                                            tau_s=em.tau_s, watchdog_ms=em.watchdog_ms)
         self.mocap = NatNetEmulator(self._poses, self._devices, rate_hz=em.rate_hz)
-        self._started = False
+        self._emulators = (self.regulator, self.mocap)
 
     def start(self) -> "TrunkEmulatedRig":
         self._t0 = time.monotonic()
         if self._received_path is not None:
             self._received_file = open(self._received_path, "a", encoding="utf-8")
             self.regulator.on_received = self._log_received
-        self.regulator.start()
-        self.mocap.start()
-        self._started = True
-        return self
+        return super().start()
 
     def stop(self) -> None:
-        self.mocap.stop()
-        self.regulator.stop()
+        super().stop()
         with self._lock:
             if self._received_file is not None:
                 self._received_file.close()
                 self._received_file = None
-        self._started = False
-
-    def __enter__(self) -> "TrunkEmulatedRig":
-        return self.start()
-
-    def __exit__(self, *exc) -> None:
-        self.stop()
 
     @property
     def tracker(self):
         """The NatNet emulator (named like EmulatedRig's tracker for ``softenvs-hw emulate``)."""
         return self.mocap
 
-    def write_rig(self, path: str | Path) -> Path:
-        """The rig file with the manifold's pty and the NatNet emulator's loopback address (unicast)."""
-        if not self._started:
-            raise RuntimeError("start() the emulated rig before writing its rig file")
-        doc = dict(self.rig.doc)
-        doc["name"] = self.rig.name
+    def _point(self, doc: dict) -> None:
+        """The manifold's pty and the NatNet emulator's loopback address (unicast)."""
         doc["manifold"] = {**doc["manifold"], "port": self.regulator.port}
         doc["mocap"] = {**doc["mocap"], "server": "127.0.0.1", "command_port": self.mocap.port, "data_port": 0,
                         "multicast_group": None, "local_ip": "127.0.0.1"}
-        path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_name(f".{path.name}.tmp")
-        header = (f"# written by softenvs-hw emulate (pid {os.getpid()}): the devices of rig {self.rig.name} on a "
-                  "pseudo-terminal and loopback UDP; valid while that process runs\n")
-        tmp.write_text(header + yaml.safe_dump(doc, sort_keys=False), encoding="utf-8")
-        os.replace(tmp, path)
-        return path
 
     def _log_received(self, cmd) -> None:
         import json

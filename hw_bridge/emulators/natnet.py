@@ -1,7 +1,9 @@
-"""Loopback emulator of an OptiTrack Motive NatNet 3.1 server (UDP on 127.0.0.1).
+"""Loopback emulator of an OptiTrack Motive NatNet server (UDP on 127.0.0.1), NatNet 3.1 by default.
 
-It answers NAT_CONNECT on its command port with NAT_SERVERINFO and streams NAT_FRAMEOFDATA
-packets (:func:`hw_bridge.natnet.encode_frame`) at ``rate_hz`` (100 frames/s, seed 003's camera
+It answers NAT_CONNECT on its command port with NAT_SERVERINFO (stating ``natnet_version``) and
+streams NAT_FRAMEOFDATA packets in that version's layout (:func:`hw_bridge.natnet.encode_frame`:
+2.7-2.x with per-body markers, 3.x/4.0, or 4.1+ with section byte sizes and an asset section; see
+:mod:`hw_bridge.natnet`) at ``rate_hz`` (100 frames/s, seed 003's camera
 rate) to every client that connected. Each frame's rigid bodies come from ``poses(t_s)`` ->
 {id: (position_m (3,), quat_wxyz (4,))} and its devices from ``devices(t_s)`` -> {id: array
 (n_channels, n_samples) V} (both called in the emulator thread; ``t_s``: s since start).
@@ -37,6 +39,9 @@ from .. import natnet
 
 __all__ = ["NatNetEmulator", "NatNetFaults"]
 
+_MARKER_OFFSETS_M = np.array([[0.02, 0.0, 0.0], [0.0, 0.03, 0.0], [-0.015, -0.01, 0.01]])
+"""Three markers per rigid body (m, world-aligned offsets), streamed with each body before NatNet 3.0."""
+
 
 @dataclass
 class NatNetFaults:
@@ -63,6 +68,7 @@ class NatNetEmulator:
         self.period_s = 1.0 / float(rate_hz)
         self.host, self._want_port = host, int(port)
         self.natnet_version = tuple(natnet_version)
+        self._layout = natnet.Layout(self.natnet_version)
         self.mean_error_m = float(mean_error_m)
         self.faults = faults or NatNetFaults()
         self.port = 0
@@ -131,10 +137,11 @@ class NatNetEmulator:
             if rid in f.untracked:
                 bodies.append(natnet.RigidBody(rid, np.zeros(3), np.array([1.0, 0, 0, 0]), 0.0, False))
             else:
-                bodies.append(natnet.RigidBody(rid, np.asarray(pos, float), np.asarray(quat, float),
-                                               self.mean_error_m, True))
+                pos = np.asarray(pos, float)
+                markers = pos + _MARKER_OFFSETS_M if self._layout.rb_markers else None
+                bodies.append(natnet.RigidBody(rid, pos, np.asarray(quat, float), self.mean_error_m, True, markers))
         devices = f.devices if f.devices is not None else self._devices(t_s) if self._devices is not None else None
-        return natnet.encode_frame(self.frame_number, bodies, devices, t_s)
+        return natnet.encode_frame(self.frame_number, bodies, devices, t_s, self.natnet_version)
 
     def _serve(self) -> None:
         next_t = time.monotonic()

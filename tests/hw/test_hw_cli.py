@@ -106,7 +106,8 @@ def test_sweep_commands_follow_seed004():
 
 
 @pytest.mark.parametrize("argv, words", [
-    (["protocol", "seed001", "--rig", "{rig}", "--out", "{out}"], "unknown protocol"),
+    (["protocol", "seed009", "--rig", "{rig}", "--out", "{out}"], "unknown protocol"),
+    (["protocol", "seed001", "--rig", "{rig}", "--out", "{out}"], "needs a PaulSegment-v0 rig file"),
     (["protocol", "seed000", "--rig", "{missing}", "--out", "{out}"], "cannot read rig file"),
     (["protocol", "seed000", "--rig", "{bad}", "--out", "{out}"], "tracker.tips"),
     (["protocol", "seed000", "--rig", "{rig}", "--out", "{existing}"], "exists already"),

@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from hw_bridge.record import Recorder, RecordError
+from hw_bridge.record import Recorder, RecordError, TableRecorder
 from softenvs.logs import load_log
 
 from .hw_helpers import wait_until
@@ -117,3 +117,28 @@ def test_sigkill_of_a_recording_protocol_leaves_a_loadable_log_and_the_firmware_
     assert wait_until(lambda: emu.regulator.state == "WDOG", timeout_s=1.5)
     assert time.monotonic() - killed_at < 1.5 and emu.regulator.setpoints_mbar == (0,) * 6
     assert os.path.exists(out.with_suffix(".json"))
+
+
+def test_table_recorder_writes_a_robot_log_its_reader_loads(tmp_path):
+    """The robots' own formats (here PAUL's): fixed header, t_s relative and increasing, refuses bad rows."""
+    from softenvs.robots.paul_segment.logfile import HEADER, load_paul_log
+
+    with pytest.raises(RecordError, match="start with t_s"):
+        TableRecorder(tmp_path / "x", ["u1", "t_s"])
+    rec = TableRecorder(tmp_path / "p", HEADER, {"env": "PaulSegment-v0", "hold_s": 0.5})
+    assert json.loads(rec.sidecar.read_text())["recorder"]["complete"] is False
+    with pytest.raises(RecordError, match="exists already"):
+        TableRecorder(tmp_path / "p.csv", HEADER)
+    with pytest.raises(RecordError, match=r"NaN or inf .*tip_y_mm"):
+        rec.append(5.0, [-1000, -1000, -1000, 0.0, np.nan, 100.0, 6.8, 6.8, 6.8])
+    with pytest.raises(RecordError, match="needs 9 values"):
+        rec.append(5.0, [0.0] * 8)
+    rec.append(5.0, [-1000, -1000, -1000, 0.0, 0.0, 100.0, 6.8, 6.8, 6.8])
+    rec.append(5.0, [50, 0, 100, 3.0, -1.0, 101.0, 6.9, 6.7, 6.8])  # same clock reading: still increases
+    assert load_paul_log(tmp_path / "p.csv").t.tolist() == [0.0, 1e-6]  # loads while open (crash-safe)
+    rec.close(stopped_early=False)
+    log = load_paul_log(tmp_path / "p.csv")
+    assert log.meta["recorder"]["complete"] and log.meta["recorder"]["rows"] == 2 and log.meta["hold_s"] == 0.5
+    np.testing.assert_allclose(log.u[1], [50, 0, 100])
+    with pytest.raises(RecordError, match="closed"):
+        rec.append(6.0, [0.0] * 9)

@@ -132,7 +132,8 @@ def test_model_file_round_trip_keeps_the_132_deg_chambers(tmp_path):
     assert env.robot.segments[0].chamber_offsets == fs.fiber_spa_robot().segments[0].chamber_offsets
     effs = {e.name: e for e in env.sim.effects}
     assert float(effs["quantization"]["step_bar"]) == 0.02  # the file's value, not the seed's
-    assert float(effs["stiffening"]["beta_per_bar"][0]) == pytest.approx(0.6)
+    st = effs["stiffening"]  # the seed's Table 2 curve, not a file value
+    assert float(st["preload_bar"]) == 0.05 and st["shape_rel"][0] == pytest.approx(4.43, abs=0.01)
 
 
 def test_committed_xml_is_the_builders_output_and_runs():

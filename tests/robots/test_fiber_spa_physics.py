@@ -98,31 +98,53 @@ def test_two_chambers_superpose_as_eq8_for_the_pairs_with_chamber_1():
     assert th23 > 1.3 * th8
 
 
-def test_stiffness_curve_has_the_seeds_k_of_q_shape():
-    """Eq. (12) K(q) q = u: Table 2's curve is monotone and stiffens towards the maximum bend.
-    With the seed's stiffening the simulated q(u) is monotone and concave over the upper range,
-    within 2x of the seed's curve there; the nominal (constant K) is linear."""
-    stiff, nominal = _sim(["stiffening"]), _sim()
-    p = np.linspace(0.05, 0.4, 15)
+def _chamber1_curve(sim, p):
+    """Chamber 1 from the preload up, the others at the preload (Section 4.1): the bend in
+    chamber 1's plane (deg), zeroed at the preload as the seed's f_i(0) = 0."""
     q = []
-    for pi in p:  # chamber 1 from the preload up, the others at the preload (Section 4.1)
+    for pi in p:
         u = np.full(3, fs.PRELOAD_BAR)
         u[0] = pi
-        _tip(stiff, u)
-        axis = stiff.tip_poses()[1][0][:, 2]
-        q.append(np.degrees(np.arctan2(axis[1], axis[2])))  # angle in chamber 1's plane
-    q = np.array(q) - q[0]  # the seed zeroes the bend at the preload (f_i(0) = 0)
-    assert np.all(np.diff(q) > 0)
-    slope = np.diff(q) / np.diff(p)
-    upper = p[1:] > 0.2
-    assert np.all(np.diff(slope[upper]) < 0)  # stiffening: each increment bends less
+        _tip(sim, u)
+        axis = sim.tip_poses()[1][0][:, 2]
+        q.append(np.degrees(np.arctan2(axis[1], axis[2])))
+    return np.array(q) - q[0]
+
+
+def test_table2_stiffness_falls_then_rises_with_the_bend():
+    """Table 2 read as eq. (12), K(q) = f_1(q) / q: stiff near straight, softest around 70 deg,
+    stiffer again towards the 92.3 deg maximum; the effect's secant curve is that K(q)."""
+    top, r = fs.seed_secant_stiffness()
+    assert top == pytest.approx(fs.P_MAX_BAR - fs.PRELOAD_BAR)
+    a1, q_max = fs.POLY_Q_TO_U[0][-2], fs.MAX_BEND_DEG[0]
+    assert r[0] == pytest.approx(a1 * q_max / top, rel=0.02)  # about 4.4
+    k = int(np.argmin(r))
+    assert 0 < k < len(r) - 1 and 0.7 < r[k] < 0.95 and r[-1] == pytest.approx(1.0)
+    assert np.all(np.diff(r[:k + 1]) < 0) and np.all(np.diff(r[k:]) > 0)
+
+
+def test_stiffening_reproduces_table2s_s_shape_and_magnitudes():
+    """With the seed's stiffening, q(u) of chamber 1 has Table 2's S-shape (slow off the preload,
+    steepest in the middle, flattening towards 0.4 bar) and follows the seed's curve within a
+    factor of two above 0.1 bar; the nominal (constant K) is linear; the effect keeps the
+    calibration point (chamber 1 alone at 0.4 bar: 92.3 deg), which the old K0 (1 + 0.6 sum p)
+    lowered to 75 deg."""
+    stiff, nominal = _sim(["stiffening"]), _sim()
+    p = np.linspace(0.05, 0.4, 15)
     seed = fs.seed_curve_q_deg(0, p)
-    assert np.all(np.diff(seed) > 0)
-    ratio = q[p >= 0.2] / seed[p >= 0.2]
+    for q in (_chamber1_curve(stiff, p), seed):
+        assert np.all(np.diff(q) > 0)
+        slope = np.diff(q) / np.diff(p)
+        k = int(np.argmax(slope))
+        assert 0.1 < p[k] < 0.25, p[k]  # steepest in the middle ...
+        assert slope[0] < 0.5 * slope[k] and slope[-1] < 0.5 * slope[k]  # ... an S
+        assert np.all(np.diff(slope[p[1:] > 0.25]) < 0)  # flattening: each increment bends less
+    q = _chamber1_curve(stiff, p)
+    ratio = q[p >= 0.1] / seed[p >= 0.1]
     assert np.all((ratio > 0.5) & (ratio < 2.0)), ratio
-    # the seed's own curve also has a falling slope above 0.2 bar (Figure 8, Table 2)
-    ss = np.diff(seed) / np.diff(p)
-    assert ss[upper][-1] < 0.5 * ss[upper][0]
+    # the calibration point is kept: chamber 1 alone at 0.4 bar bends as the nominal does
+    stiff.reset()
+    assert _tip(stiff, _single(0, 0.4))[0] == pytest.approx(fs.MAX_BEND_DEG[0], abs=1.0)
     # constant K: q(0.2) / q(0.4) is one half up to gravity's small share
     q2, q4 = _tip(nominal, _single(0, 0.2))[0], _tip(nominal, _single(0, 0.4))[0]
     assert q2 / q4 == pytest.approx(0.5, abs=0.03)

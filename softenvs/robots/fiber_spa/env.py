@@ -90,7 +90,7 @@ class FiberSPAEnv(SoftPneumaticEnv):
     | asymmetry | gain (1, 0.9794, 0.8613): chambers bend 92.3, 90.4, 79.5 deg at 0.4 bar |
     | hysteresis | chamber-wall plays, chamber_width_bar 0.0135: h_q about 4.4 % (the mean of the seed's 3.82, 6.70, 2.63 %; the shared effect has one width per segment) |
     | quantization | step 2 bar / 2^8 = 0.0078 bar, dead band 0.05 bar (the preload) |
-    | stiffening | beta 0.6 /bar: K = K0 (1 + beta sum p), the shape of Table 2's curve above 0.2 bar |
+    | stiffening | Table 2's K(q) as secant stiffness K/K0 over the pressure above the 0.05 bar preload (1 at 0.35 bar, where EI gives 92.3 deg; 4.4 near straight, 0.83 around 70 deg), beta 0: the seed's S-shaped curve |
 
     The other effects of the pneumatic kind (creep, delay, drift, payload) keep the shared
     defaults; crosstalk needs two segments. ``model``: a fitted model file (YAML,

@@ -19,7 +19,7 @@ pressure in bar. What differs, with the seed's source for each value:
   the silicone (EcoFlex 00-50) with its compressed braided sleeve: the textbook E I of a 12 mm
   silicone rod is about ten times larger, but the fibre sleeve, not the elastomer, sets how far the
   module bends. K(q) q = u (eq. 12) is the linear spring here; the ``stiffening`` effect adds the
-  seed's rise of stiffness with pressure.
+  seed's K(q) (Table 2, ``seed_secant_stiffness``), normalised to 1 at that calibration point.
 * **Size and mass.** Outer diameter 12 mm; the paper gives no lengths (l_foot, l_body, l_cap are
   symbols only), so body 25 mm, foot (base piece) 5 mm, cap with the EM sensor 6 mm are assumptions.
   With the chamber area 25 mm^2 (one third of the annulus between the lumen and the sleeve, less
@@ -90,6 +90,23 @@ def seed_curve_q_deg(chamber: int, p_bar) -> np.ndarray:
     return np.interp(np.asarray(p_bar, float) - PRELOAD_BAR, u, q, left=0.0)
 
 
+def seed_secant_stiffness(chamber: int = 0, n: int = 15) -> tuple[float, list[float]]:
+    """Table 2's K(q) q = u as a secant stiffness over the pressure above the preload.
+
+    Returns (top, r): r[k] = K(q(u_k)) / K(q_max) at u_k = k top / (n - 1), top = P_MAX_BAR -
+    PRELOAD_BAR (0.35 bar), with K(q) = f_i(q) / q (its limit a_1 at q = 0) and q(u) the curve's
+    inverse (seed_curve_q_deg): the ``stiffening`` shape that makes the nominal module (EI
+    calibrated at q_max) bend along the seed's curve. Chamber 1's curve is 4.4x stiffer near
+    straight than at 92.3 deg, softest (0.83x) around 70 deg."""
+    top = P_MAX_BAR - PRELOAD_BAR
+    u = np.linspace(0.0, top, n)
+    q = seed_curve_q_deg(chamber, u + PRELOAD_BAR)
+    a1 = POLY_Q_TO_U[chamber][-2]
+    k = np.where(q > 1e-9, u / np.maximum(q, 1e-9), a1)
+    k_ref = top / seed_curve_q_deg(chamber, P_MAX_BAR)
+    return float(top), [round(float(v), 4) for v in k / k_ref]
+
+
 def fiber_spa_robot(n_links: int = 5) -> RobotSpec:
     """The nominal FiberSPA module (one segment, three chambers), module docstring for sources."""
     seg = SegmentSpec(length=BODY_LENGTH, EI=EI, chamber_area=CHAMBER_AREA,
@@ -117,11 +134,16 @@ EFFECT_DEFAULTS: dict[str, dict] = {
     # 8-bit regulators over 2 bar, nothing below the 0.05 bar preload
     "quantization": {"step_bar": REGULATOR_FULL_SCALE_BAR / 2 ** REGULATOR_BITS,
                      "deadband_bar": PRELOAD_BAR},
-    # K = K0 (1 + beta sum p): beta fitted to the shape of Table 2's curve above 0.2 bar
-    "stiffening": {"beta_per_bar": [0.6]},
+    # Table 2's K(q) q = u as a secant stiffness over the pressure above the preload, 1 at the
+    # 0.35 bar where EI is calibrated (92.3 deg); beta (a linear correction about that point,
+    # fitted by the loop) is 0 for the seed's own curve
+    "stiffening": {"beta_per_bar": [0.0], "preload_bar": PRELOAD_BAR,
+                   "ref_bar": P_MAX_BAR - PRELOAD_BAR,
+                   "shape_top_bar": seed_secant_stiffness()[0],
+                   "shape_rel": seed_secant_stiffness()[1]},
 }
 """Seed-004 values of the effects the FiberSPA env applies when an effect is named without
 parameters (user parameters override them key by key)."""
 
 __all__ = ["fiber_spa_robot", "EFFECT_DEFAULTS", "seed_curve_q_deg", "P_MAX_BAR", "PRELOAD_BAR",
-           "MAX_BEND_DEG", "H_Q_PERCENT", "PHI_SEP_DEG", "POLY_Q_TO_U"]
+           "MAX_BEND_DEG", "H_Q_PERCENT", "seed_secant_stiffness", "PHI_SEP_DEG", "POLY_Q_TO_U"]

@@ -37,6 +37,8 @@ def _robot_and_model(env: str, model: str | None):
     doc = load_model(model)
     if doc["env"] != env:
         raise UsageError(f"{model} is a model of {doc['env']}, not {env}")
+    if "robot" not in doc:
+        raise UsageError(f"{model}: a model of {env} needs 'robot' and 'measurement' mappings")
     robot = robot_from_dict(pspec.RobotSpec, pspec.SegmentSpec, doc["robot"])
     # the stored robot already carries the fitted values: a new fit starts at scale 1 from it
     return robot, dict(doc["effects"]), Measurement.from_dict(doc["measurement"])
@@ -82,6 +84,8 @@ def _effects_arg(s: str | None) -> list[str]:
 
 
 def cmd_synth(a):
+    if getattr(a, "loads", None) is not None:
+        raise UsageError(f"{a.env}: --loads is for PaulSegment-v0 (extra segments hung)")
     from .envs.base import parse_effects
     from .logs import save_korn_raw
     from .replay import synth
@@ -389,29 +393,48 @@ def generic_synth(a, ad):
     if a.commands < 1:
         raise UsageError("--commands must be at least 1")
     names = _generic_names(ad, a.effects)
-    log = _run_with_spinner("synthesising", ad.synth, a.commands, a.seed, names or None)
+    kw = {}
+    if getattr(a, "loads", None) is not None:  # seed 001's load tests: points repeated per load
+        if ad.env_id != "PaulSegment-v0":
+            raise UsageError(f"{a.env}: --loads is for PaulSegment-v0 (extra segments hung)")
+        try:
+            kw["loads"] = [int(v) for v in a.loads.split(",") if v.strip()]
+        except ValueError:
+            raise UsageError(f"--loads must be counts like 0,1,2, got {a.loads!r}") from None
+        if not kw["loads"] or any(v not in (0, 1, 2) for v in kw["loads"]):
+            raise UsageError(f"--loads must be extra-segment counts among 0, 1, 2, got {a.loads!r}")
+    log = _run_with_spinner("synthesising", ad.synth, a.commands, a.seed, names or None, **kw)
     out = log.save(a.out)
     print(f"wrote {out} ({len(log)} samples, {a.commands} commands, effects: "
           f"{', '.join(names) or 'none'})")
 
 
+def _generic_model(a, ad):
+    """(nominal values, {effect: params}, provenance) of --model, or the nominal robot's."""
+    from .loop import model as lm
+
+    if a.model is None:
+        return {p.name: p.start for p in ad.nominal}, {}, {}
+    return lm.read(a.model, ad)
+
+
+def _generic_effects(ad, eff: dict):
+    return [ad.make_effect(n, v) for n, v in eff.items()]
+
+
 def generic_calibrate(a, ad):
-    import yaml
-
     from .loop import generic
+    from .loop import model as lm
 
-    if a.model is not None:
-        raise UsageError(f"{a.env}: --model is not supported yet (fits start from the nominal "
-                         "robot)")
     log = ad.load_log(a.log)
+    start, eff_model, _ = _generic_model(a, ad)
+    start = start if a.model is not None else None
     spec = a.effects or "none"
-    if spec.startswith("+"):
-        raise UsageError(f"{a.env}: '+effect' needs --model, which this env does not take yet")
     rounds = []
     if spec == "auto":  # add the top-ranked effect while the held-out score falls by > 2 %
-        effects = {}
-        fit = _run_with_spinner("calibrating", generic.calibrate, log, ad, {},
-                                a.train_fraction)
+        effects = dict(eff_model)
+        fit = _run_with_spinner("calibrating", generic.calibrate, log, ad, effects,
+                                a.train_fraction, start)
         while True:
             doc, _ = _run_with_spinner("diagnosing", generic.diagnose, log, ad, fit.effect_dict(),
                                        fit.nominal, a.train_fraction)
@@ -419,7 +442,7 @@ def generic_calibrate(a, ad):
                 break
             top = doc["ranking"][0]["effect"]
             new = _run_with_spinner(f"calibrating + {top}", generic.calibrate, log, ad,
-                                    {**effects, top: {}}, a.train_fraction)
+                                    {**effects, top: {}}, a.train_fraction, start)
             kept = new.heldout_score < 0.98 * fit.heldout_score
             rounds.append({"added": top, "before": fit.heldout_score,
                            "after": new.heldout_score, "kept": bool(kept)})
@@ -427,13 +450,17 @@ def generic_calibrate(a, ad):
                 break
             effects[top], fit = {}, new
     else:
-        effects = {n: {} for n in ([] if spec == "none" else _generic_names(ad, spec))}
+        if spec.startswith("+"):  # the model's effects (from their values) plus these
+            if a.model is None:
+                raise UsageError(f"{a.env}: '+effect' adds to --model's effects; give --model")
+            effects = dict(eff_model)
+            effects.update({n: {} for n in _generic_names(ad, spec[1:])})
+        else:
+            effects = {n: eff_model.get(n, {})
+                       for n in ([] if spec == "none" else _generic_names(ad, spec))}
         fit = _run_with_spinner("calibrating", generic.calibrate, log, ad, effects,
-                                a.train_fraction)
-    out = Path(a.out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    rec = {"format": "softenvs-loop-fit/1", **fit.to_dict(), "log": str(a.log), "rounds": rounds}
-    out.write_text(yaml.safe_dump(json.loads(json.dumps(rec, default=float)), sort_keys=False))
+                                a.train_fraction, start)
+    out = lm.save_fit(a.out, fit, a.log, a.train_fraction, rounds)
     doc = {"env": a.env, "effects": [e.name for e in fit.effects],
            "heldout_rmse_mm": fit.heldout_rmse_mm, "per_sensor_heldout_rmse": fit.heldout_rmse,
            "heldout_score": fit.heldout_score, "params": fit.params, "unidentified": fit.flags,
@@ -452,10 +479,10 @@ def generic_diagnose(a, ad):
     from . import report as rp
     from .loop import generic
 
-    if a.model is not None:
-        raise UsageError(f"{a.env}: --model is not supported yet")
     log = ad.load_log(a.log)
-    doc, _ = _run_with_spinner("diagnosing", generic.diagnose, log, ad,
+    start, eff_model, _ = _generic_model(a, ad)
+    doc, _ = _run_with_spinner("diagnosing", generic.diagnose, log, ad, eff_model,
+                               start if a.model is not None else None,
                                train_fraction=a.train_fraction, log_name=str(a.log))
     _print_ranking(doc)
     Path(a.json).write_text(json.dumps(doc, indent=2, default=float))
@@ -464,13 +491,51 @@ def generic_diagnose(a, ad):
         secs = [("ranking (improvement: fall of the noise-weighted held-out score)",
                  rp.table(doc["ranking"], cols))]
         if doc["ranking"]:
+            top = doc["ranking"][0]["effect"]
+            eff = f"+{top} --model {a.model}" if a.model else top
             secs.append(("next step", f"<pre>softenvs calibrate {a.log} --env {a.env} "
-                                      f"--effects {doc['ranking'][0]['effect']} --out fit.yaml"
-                                      "</pre>"))
+                                      f"--effects {eff} --out model.yaml</pre>"))
         Path(a.report).write_text(rp.page(f"diagnosis of {Path(a.log).name}", secs))
 
 
-GENERIC = {"synth": generic_synth, "calibrate": generic_calibrate, "diagnose": generic_diagnose}
+def generic_replay(a, ad):
+    log = ad.load_log(a.log)
+    ad.check_log(log)
+    nominal, eff, _ = _generic_model(a, ad)
+    out = _run_with_spinner("replaying", ad.simulated_log, log, nominal,
+                            _generic_effects(ad, eff))
+    out.meta["source"] = (f"softenvs replay {a.log} --env {a.env}"
+                          + (f" --model {a.model}" if a.model else "") + " (noise-free)")
+    path = out.save(a.out)
+    print(f"wrote {path} ({len(out)} samples)")
+
+
+def generic_compare(a, ad):
+    from .loop import compare as lc
+
+    log = ad.load_log(a.log)
+    nominal, eff, prov = _generic_model(a, ad)
+    tf = float(prov.get("train_fraction", 0.8))
+    doc, pred, meas = _run_with_spinner("replaying", lc.compare, log, ad, nominal,
+                                        _generic_effects(ad, eff), tf)
+    doc.update(log=str(a.log), model=a.model)
+    for r in doc["channels"]:
+        held = (f"  held-out {r['heldout_rmse']:.4g} {r['unit']} "
+                f"({r['heldout_rmse_noise']:.2f} noise)" if "heldout_rmse" in r else "")
+        print(f"{r['channel']:14s} {r['rmse']:.4g} {r['unit']} ({r['rmse_noise']:.2f} noise)"
+              + held)
+    hs = doc["heldout_score"]
+    print(f"score {doc['score']:.3f} noise units" + (f", held-out {hs:.3f}" if hs is not None
+                                                     else ""))
+    if a.json:
+        Path(a.json).write_text(json.dumps(doc, indent=2, default=float))
+    if a.report:
+        Path(a.report).write_text(lc.report_html(log, ad, doc, pred, meas,
+                                                 f"compare {Path(a.log).name}"))
+
+
+GENERIC = {"synth": generic_synth, "calibrate": generic_calibrate, "diagnose": generic_diagnose,
+           "replay": generic_replay, "compare": generic_compare}
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -489,6 +554,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--commands", type=int, default=500)
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--format", choices=["canonical", "korn-raw"], default="canonical")
+    p.add_argument("--loads", default=None,
+                   help="PaulSegment-v0: repeat the points under these loads (extra segments, "
+                        "e.g. 0,1,2), recorded in the log")
     p.add_argument("--out", required=True)
     p.set_defaults(fn=cmd_synth)
     p = sub.add_parser("replay", help="run a log's commands through the simulator")
@@ -519,6 +587,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--commands", type=int, default=200)
     p.add_argument("--seed", type=int, default=0)
     p.set_defaults(fn=cmd_demo)
+    from .minari_io import add_cli as add_minari_cli  # export-minari (minari imported lazily)
+
+    add_minari_cli(sub)
     return ap
 
 
@@ -533,8 +604,8 @@ def main(argv=None) -> int:
         ad = _generic_adapter(a.env) if hasattr(a, "env") else None
         if ad is not None:
             if a.cmd not in GENERIC:
-                raise UsageError(f"{a.env}: '{a.cmd}' is not available yet; use synth, "
-                                 "calibrate or diagnose")
+                raise UsageError(f"{a.env}: '{a.cmd}' is not available; use "
+                                 f"{', '.join(GENERIC)}")
             GENERIC[a.cmd](a, ad)
         else:
             a.fn(a)

@@ -3,7 +3,9 @@ pneumatic machinery, over measured channels (softenvs.loop.generic).
 
 Entry points: ``adapter_for(env_id)`` -> the robot's LoopAdapter (``load_log(path)``,
 ``synth(n_commands, seed, effects)``), ``generic.calibrate(log, adapter, effects)``,
-``generic.diagnose(log, adapter)``.
+``generic.diagnose(log, adapter)``; model files (``softenvs-model/1`` with the fitted nominal
+values: ``model.save_fit``, ``model.read``, ``model.env_setup`` for the envs' ``model=``) and
+``compare.compare`` (per-channel errors and the HTML report of ``softenvs compare``).
 """
 
 from __future__ import annotations

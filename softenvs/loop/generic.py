@@ -136,6 +136,32 @@ class LoopAdapter(abc.ABC):
     def noise_floor_source(self, log) -> str:
         return "adapter estimate"
 
+    # model files, replay and compare (softenvs.loop.model); a robot without them gets a
+    # one-line ValueError from the CLI
+    def fitted_robot(self, nominal_values: dict):
+        """The robot spec with the nominal parameter values applied (effects are built on it)."""
+        raise ValueError(f"{self.env_id}: the loop adapter does not build fitted robots")
+
+    def make_sim(self, nominal_values: dict, effects: list[Effect]):
+        """The robot's simulator (what its env steps) with the fitted values and ``effects``
+        (built on ``fitted_robot``): what ``gym.make(ID, model=FILE)`` runs."""
+        raise ValueError(f"{self.env_id}: the loop adapter does not build simulators")
+
+    def simulated_log(self, log, nominal_values: dict, effects: list[Effect]):
+        """``log``'s commands and times replayed (``simulate``): a log of the robot's class whose
+        measured channels are the simulated ones, what ``softenvs replay`` writes."""
+        raise ValueError(f"{self.env_id}: the loop adapter cannot write simulated logs")
+
+    def channel_names(self) -> list[str]:
+        """A name per channel column, in the groups' order (e.g. tip_x, v1)."""
+        n = max(c for g in self.groups for c in g.columns) + 1
+        names = [f"ch{i}" for i in range(n)]
+        for g in self.groups:
+            for k, c in enumerate(g.columns):
+                names[c] = (f"{g.name}{k // g.dim + 1}_{'xyz'[k % g.dim]}" if g.dim > 1
+                            else f"{g.name}{k + 1}")
+        return names
+
     def check_log(self, log) -> None:
         """Raise ValueError (one line) if the log cannot be used with this adapter."""
         M = self.measured(log)

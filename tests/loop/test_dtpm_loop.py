@@ -127,7 +127,31 @@ CLEARANCE_XFAIL = (
     "clearance alone is a horn offset in this protocol: without payload every block is at 0 g, "
     "the links rest on their loaded face, and the nominal servo offsets absorb it (-1.14, -1.16 "
     "deg ~ -play/2 = -1.15 deg); the baseline is already at the noise floor (held-out score "
-    "0.417 vs floor 0.577) and fitting clearance gains nothing (-0.0 %)")
+    "0.417 vs floor 0.577) and fitting clearance gains nothing (-0.0 %). With "
+    "approach='bidirectional' the play is visible (baseline 42.1 noise units) but the fit does "
+    "not identify it: the stick/slip threshold friction_Nm is piecewise constant in the cost "
+    "(zero finite-difference gradient), from friction 1 N m everything slips (0 %), from 3 N m "
+    "play stops at 0.009 rad (truth 0.04; -19 %), and a friction grid 1.5/2/3/4 N m picks 3")
+
+
+def test_bidirectional_approach_shows_the_play_where_friction_holds_the_link():
+    """The backlash protocol: each target reached from a pre-position 50 us to a random side.
+    With clearance the deployed targets (light joint torque) rest on the face the approach
+    leaves them on, so a nominal replay misses them by millimetres; without it, it does not."""
+    log = synth(12, 1, ["clearance"], approach="bidirectional", noise=False)
+    assert len(log) == 24 and log.meta["approach"] == "bidirectional"
+    pre, tgt = log.u[0::2], log.u[1::2]
+    d = pre - tgt
+    assert np.all((np.abs(d) == 50) | (pre == 1100) | (pre == 1700))
+    assert (d > 0).any() and (d < 0).any()  # both approach directions
+    err = np.linalg.norm(A.simulate(NOM, [], log)[:, :2] - A.measured(log)[:, :2], axis=1)
+    # horn offsets absorb the loaded-face sag; what is left is the direction memory
+    r = generic.calibrate(log, A, {})
+    assert r.train_score > 20 and err.max() > 5.0, (r.train_score, err.max())
+    clean = synth(12, 1, approach="bidirectional", noise=False)
+    assert np.allclose(A.simulate(NOM, [], clean), A.measured(clean), atol=1e-6)
+    with pytest.raises(ValueError, match="approach must be"):
+        synth(12, 1, approach="sideways")
 
 
 @pytest.mark.slow

@@ -18,7 +18,7 @@ def test_synth_calibrate_diagnose_for_paul(tmp_path, capsys):
     assert doc["env"] == "PaulSegment-v0" and doc["effects"] == ["crosstalk"]
     assert set(doc["per_sensor_heldout_rmse"]) == {"tip_mm", "sensors_V"}
     assert "crosstalk.gain" in doc["params"] and "EI_scale" in doc["params"]
-    assert out.read_text().startswith("format: softenvs-loop-fit/1")
+    assert out.read_text().startswith("format: softenvs-model/1")  # gym.make(model=) loads it
     dj = tmp_path / "d.json"
     assert main(["diagnose", str(log), "--env", "PaulSegment-v0", "--json", str(dj)]) == 0
     d = json.loads(dj.read_text())
@@ -26,9 +26,11 @@ def test_synth_calibrate_diagnose_for_paul(tmp_path, capsys):
     assert {r["effect"] for r in d["ranking"]} == {"crosstalk", "payload", "sensor_nonlinearity"}
 
 
-def test_unsupported_command_and_bad_effect_exit_2(tmp_path, capsys):
+def test_missing_log_and_bad_effect_exit_2(tmp_path, capsys):
     assert main(["compare", str(tmp_path / "x.csv"), "--env", "PaulSegment-v0"]) == 2
-    assert "not available yet" in capsys.readouterr().err
+    assert "no such log file" in capsys.readouterr().err
+    assert main(["calibrate", str(tmp_path / "x.csv"), "--env", "PaulSegment-v0", "--effects",
+                 "+crosstalk", "--out", str(tmp_path / "m.yaml")]) == 2
     assert main(["synth", "--env", "TrunkArm-v0", "--effects", "bogus", "--out",
                  str(tmp_path / "t.csv")]) == 2
     err = capsys.readouterr().err

@@ -105,14 +105,61 @@ def test_single_hidden_effect_ranks_first_and_cuts_error(effect):
     _check_diagnosis(doc, effect)
 
 
+def test_recorded_load_is_ignored_by_the_nominal_model_and_used_by_payload(tmp_path):
+    """The seed's load tests: the same points under 0, 1 and 2 hung segments, the load a
+    recorded column. The nominal replay does not depend on it; payload replays the log (noise
+    free) exactly, and the column survives save / load."""
+    log = A.synth(3, 2, ["payload"], loads=(0, 1, 2), noise=False)
+    assert len(log) == 18 and log.load.tolist() == [0.0] * 6 + [1.0] * 6 + [2.0] * 6
+    assert np.array_equal(log.u[:6], log.u[6:12]) and np.array_equal(log.u[:6], log.u[12:])
+    M = A.measured(log)
+    # more hung weight: the segment stretches (tip z, pointing down, grows by ~0.18 mm per
+    # 187 g at rest) and a bent tip is pulled back toward the vertical
+    z = M[:, 2].reshape(3, 6)
+    assert np.all(z[1] > z[0] + 0.1) and np.all(z[2] > z[1] + 0.1), z
+    r = np.linalg.norm(M[:, :2], axis=1).reshape(3, 6)[:, 1::2]
+    bent = r[0] > 5.0
+    assert bent.any() and np.all(r[1][bent] < r[0][bent] - 1.0), r
+    assert np.all(r[2][bent] < r[1][bent] - 0.5), r
+    nom = {p.name: p.start for p in A.nominal}
+    P = A.simulate(nom, [], log)
+    assert np.allclose(P[:6], P[6:12]) and np.allclose(P[:6], P[12:])
+    assert np.allclose(P[:6], M[:6], atol=1e-6)
+    Pp = A.simulate(nom, [A.make_effect("payload", {"segments": 1.0})], log)
+    assert np.allclose(Pp, M, atol=1e-6)
+    back = A.load_log(log.save(tmp_path / "loads.csv"))
+    assert np.array_equal(back.load, log.load)
+    assert np.allclose(A.simulate(nom, [A.make_effect("payload", {})], back), M, atol=1e-4)
+    p = tmp_path / "loads.csv"
+    lines = p.read_text().splitlines()
+    lines[2] = lines[2].rsplit(",", 1)[0] + ",3.000000"
+    p.write_text("\n".join(lines) + "\n")
+    with pytest.raises(ValueError, match="row 3 column load_segments: 3 is not 0, 1 or 2"):
+        A.load_log(p)
+
+
+def test_cli_synth_records_the_loads(tmp_path, capsys):
+    from softenvs.cli import main
+
+    out = tmp_path / "loads.csv"
+    assert main(["synth", "--env", ENV, "--commands", "2", "--seed", "3", "--effects",
+                 "payload", "--loads", "0,2", "--out", str(out)]) == 0
+    log = A.load_log(out)
+    assert log.load.tolist() == [0.0] * 4 + [2.0] * 4
+    assert main(["synth", "--env", ENV, "--commands", "2", "--loads", "0,3",
+                 "--out", str(out)]) == 2
+    assert main(["synth", "--env", "ScissorDTPM-v0", "--commands", "12", "--loads", "1",
+                 "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 2 and all(e.startswith("softenvs: error:") for e in err)
+
+
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason=(
-    "not identifiable in a single-load quasi-static log: a nominal refit with a softer body "
-    "and smaller bladders (EI_scale ~0.4, EA_scale ~0.3, gain_scale ~0.3) reproduces one hung "
-    "segment to the noise floor (held-out score 1.10 without and with payload); telling a "
-    "payload from stiffness needs logs at more than one load"))
 def test_hidden_payload_ranks_first_and_cuts_error():
-    doc, _ = generic.diagnose(_log(["payload"]), A)
+    """A single-load log cannot tell a hung segment from a softer body (a nominal refit with
+    EI, EA and gain scaled down reproduces it to the noise floor); under the seed's several
+    recorded loads with the same commands it can: 20 points at 0, 1 and 2 extra segments."""
+    doc, _ = generic.diagnose(A.synth(20, 1, ["payload"], loads=(0, 1, 2)), A)
     _check_diagnosis(doc, "payload")
 
 

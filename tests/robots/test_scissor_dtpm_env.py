@@ -108,9 +108,27 @@ def test_dynamic_with_control_period_equal_settle_time_matches_quasistatic(effec
         assert np.linalg.norm(p_qs - p_dy) < 1e-3  # within 1 mm over a 1.3 m workspace
 
 
-def test_compliance_is_refused_in_dynamic_mode():
-    with pytest.raises(ValueError, match="quasi-static only"):
-        gym.make(ID, step_mode="dynamic", effects=["compliance"])
+def test_dynamic_and_quasistatic_agree_at_rest_with_compliance():
+    """Flexible links in dynamic mode: after 3 s of time-stepping the mechanism rests where the
+    static solve puts it (the flex hinges' damping and inertia do not move an equilibrium), and
+    the links do bend (the sag differs from the rigid mechanism's by millimetres)."""
+    for eff in ({"compliance": {}}, {"compliance": {}, "payload": {"mass_kg": 0.15}}):
+        qs = gym.make(ID, effects=eff, noise=False).unwrapped
+        dy = gym.make(ID, effects=eff, noise=False, step_mode="dynamic",
+                      control_period=3.0).unwrapped
+        rigid = gym.make(ID, effects={k: v for k, v in eff.items() if k != "compliance"},
+                         noise=False).unwrapped
+        for env in (qs, dy, rigid):
+            env.reset(seed=0)
+        for pwm in ([1400, 1400], [1200, 1500], [1550, 1300]):
+            a = np.array(pwm, np.float32)
+            i_qs, i_dy, i_r = qs.step(a)[4], dy.step(a)[4], rigid.step(a)[4]
+            assert np.all(np.isfinite(i_dy["platform_true_m"]))
+            d = np.linalg.norm(i_qs["platform_true_m"] - i_dy["platform_true_m"])
+            assert d < 1e-3, (eff, pwm, d)  # within 1 mm over a 1.3 m workspace
+            sag = i_r["platform_true_m"][1] - i_dy["platform_true_m"][1]
+            assert sag > 2e-3, (eff, pwm, sag)
+            assert np.abs(dy.unwrapped.sim.data.qvel).max() < 1e-2  # at rest
 
 
 def test_dynamic_clearance_settles_on_the_loaded_face_like_the_static_solve():

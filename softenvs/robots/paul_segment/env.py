@@ -53,9 +53,14 @@ class PaulSegmentEnv(SoftRobotEnv):
     **Arguments**: ``step_mode`` "quasistatic" (default: the valves run, ``settle_time`` = 2.0 s
     passes, the static equilibrium is returned; settle_time must be >= 1 s, the longest valve
     time) or "dynamic" (``control_period`` = 0.05 s of physics per step; a valve time longer than
-    the period is cut at its end); ``effects``: None | "all" | [names] | {name: {param: value}},
+    the period is cut at its end); ``model``: a model file of this env written by ``softenvs calibrate`` (softenvs-model/1,
+    softenvs.loop.model): the fitted nominal parameters and effects, with ``effects`` on top (a
+    mapping overrides by name, names are added); not with ``robot`` or the hardware backend;
+    ``effects``: None | "all" | [names] | {name: {param: value}},
     names of shared/EFFECTS.md available for PAUL: ``payload`` (extra non-actuated segments,
-    ``segments`` = 1 or 2, each 125 mm / 187 g, and ``tip_mass_kg``), ``crosstalk`` (a bladder's
+    ``segments`` = 1 or 2, each 125 mm / 187 g, and ``tip_mass_kg``; a recorded load set with
+    ``env.unwrapped.sim.set_load(n)``, as in seed 001's load tests, overrides ``segments``),
+    ``crosstalk`` (a bladder's
     swelling stretches the other cords, ``gain`` 1/bar), ``sensor_nonlinearity`` (cord hysteresis
     and saturation); ``n_links``: links of the soft body; ``robot``: a ``spec.RobotSpec``;
     ``noise``; ``render_mode``: "rgb_array".
@@ -76,7 +81,9 @@ class PaulSegmentEnv(SoftRobotEnv):
                  control_period: float = 0.05, n_links: int | None = None, robot=None,
                  noise: bool = True, success_tolerance: float = 5e-3,
                  render_mode: str | None = None, invalid_action: str = "clip",
-                 backend: str = "sim", rig=None):
+                 backend: str = "sim", rig=None, model: str | None = None):
+        if model is not None and robot is not None:
+            raise ValueError("model= sets the robot; pass model= or robot=, not both")
         robot = robot if robot is not None else pspec.RobotSpec()
         if not isinstance(robot, pspec.RobotSpec):
             raise ValueError(f"robot must be a paul_segment RobotSpec, got {type(robot).__name__}")
@@ -87,8 +94,14 @@ class PaulSegmentEnv(SoftRobotEnv):
         if step_mode == "quasistatic" and settle_time < robot.t_max_ms / 1e3:
             raise ValueError(f"settle_time {settle_time} s is shorter than the longest valve "
                              f"time ({robot.t_max_ms / 1e3} s)")
-        sim, hw = select_backend(backend, rig, effects, robot,
-                                 lambda: PaulSimulator(robot, parse_effects(effects, robot)),
+        make = lambda: PaulSimulator(robot, parse_effects(effects, robot))  # noqa: E731
+        if model is not None:  # the fitted robot (n_links kept) and the file's effects
+            from ...loop.model import env_setup
+            from .loop import PaulAdapter
+
+            robot, make = env_setup(model, PaulAdapter(robot), effects, backend)
+            effects = None
+        sim, hw = select_backend(backend, rig, effects, robot, make,
                                  "hw_bridge.paul:PaulHardwareBackend")
         super().__init__(sim, step_mode, settle_time, control_period, render_mode,
                          invalid_action=invalid_action)

@@ -1,7 +1,8 @@
 """Reading PAUL logs written by ``synth.PaulLog.save``.
 
 CSV columns ``t_s, u1, u2, u3, tip_x_mm, tip_y_mm, tip_z_mm, v1_V, v2_V, v3_V`` (t s; u signed
-valve times in ms, > 0 inlet, < 0 exhaust; tip mm in the base frame; cord voltages V) and a JSON
+valve times in ms, > 0 inlet, < 0 exhaust; tip mm in the base frame; cord voltages V), optionally
+a last column ``load_segments`` (the recorded load: 0, 1 or 2 extra segments hung) and a JSON
 sidecar of the same stem (optional: without it ``hold_s`` defaults to the spacing of the rows).
 Errors are one-line ValueErrors naming the file, and the row and column where there is one.
 """
@@ -19,12 +20,21 @@ HEADER = (["t_s", "u1", "u2", "u3"] + [f"tip_{a}_mm" for a in "xyz"]
 
 def load_paul_log(path, t_max_ms: float = 1000.0) -> PaulLog:
     """A PaulLog from ``path`` (.csv, or its stem); ValueError on a malformed file."""
-    path, data, meta = read_robot_csv(path, HEADER, ENV_ID, min_rows=2)
+    path, data, meta = read_robot_csv(
+        path, lambda header, _: HEADER + (["load_segments"] if header[-1:] == ["load_segments"]
+                                          else []), ENV_ID, min_rows=2)
     t, u = data[:, 0], data[:, 1:4]
     check_command_range(path, u, -t_max_ms, t_max_ms, "valve time", "ms", HEADER[1:4])
+    load = None
+    if data.shape[1] > len(HEADER):
+        load = data[:, len(HEADER)].copy()
+        bad = np.nonzero(~np.isin(load, (0.0, 1.0, 2.0)))[0]
+        if len(bad):
+            raise ValueError(f"{path}: row {bad[0] + 2} column load_segments: "
+                             f"{load[bad[0]]:g} is not 0, 1 or 2 extra segments")
     meta.setdefault("hold_s", float(np.median(np.diff(t))))
     meta.pop("roles", None)
-    return PaulLog(t, u, {"tip": data[:, 4:7]}, meta, data[:, 7:10])
+    return PaulLog(t, u, {"tip": data[:, 4:7]}, meta, data[:, 7:10], load)
 
 
 __all__ = ["load_paul_log", "HEADER"]

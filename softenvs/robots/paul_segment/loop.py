@@ -15,13 +15,15 @@ Nominal parameters (factors on the RobotSpec values, 1 = as specified):
 - ``r_free_scale``: the cords' free resistance (sets the voltage at a given strain).
 
 Replay: the log's commands are sent in order to a fresh PaulSimulator, each held ``hold_s``
-(log sidecar, else the row spacing) and read at the end of the hold, noise-free.
+(log sidecar, else the row spacing) and read at the end of the hold, noise-free. A log that
+records its load (PaulLog.load, seed 001's load tests) passes it to the simulator row by row;
+only ``payload`` acts on it, the nominal model ignores it.
 
 Split blocks: a protocol point (full-deflation row + the inflation row after it); a log without
 deflation rows falls back to one block per command. Noise floor: the deflation rows all return
 the segment to the same vented rest, so the scatter between consecutive deflation rows (their
 difference's RMS / sqrt 2, per channel) is the measurement noise; with fewer than 5 such pairs
-the nominal sensor noise is used.
+the nominal sensor noise is used; pairs across a change of the recorded load are skipped.
 """
 
 from __future__ import annotations
@@ -94,18 +96,35 @@ class PaulAdapter(LoopAdapter):
         unknown = set(nominal_values) - {p.name for p in self.nominal}
         if unknown:
             raise ValueError(f"unknown nominal parameter(s) {sorted(unknown)} for {ENV_ID}")
-        robot = self.apply_nominal({p.name: float(nominal_values.get(p.name, p.start))
-                                    for p in self.nominal})
-        effs = [type(e)(robot, **e.to_dict()) for e in effects]  # effects see the fitted robot
-        sim = PaulSimulator(robot, effs)
+        sim = self.make_sim(nominal_values, effects)
         hold = float(log.meta.get("hold_s", np.median(np.diff(log.t)) if len(log) > 1 else 2.5))
         out = np.empty((len(log), 6))
+        load = getattr(log, "load", None)  # the recorded load; only payload acts on it
         for k, u in enumerate(log.u):
+            if load is not None:
+                sim.set_load(load[k])
             sim.command(u)
             sim.settle(hold)
             out[k, :3] = sim.tip_poses()[0][0] * 1e3
             out[k, 3:] = sim.read_sensors(noise=False)
         return out
+
+    def fitted_robot(self, nominal_values: dict) -> pspec.RobotSpec:
+        return self.apply_nominal({p.name: float(nominal_values.get(p.name, p.start))
+                                   for p in self.nominal})
+
+    def make_sim(self, nominal_values: dict, effects) -> PaulSimulator:
+        """PaulSimulator of the fitted robot; the effects are rebuilt on it."""
+        robot = self.fitted_robot(nominal_values)
+        return PaulSimulator(robot, [type(e)(robot, **e.to_dict()) for e in effects])
+
+    def simulated_log(self, log, nominal_values: dict, effects) -> PaulLog:
+        pred = self.simulate(nominal_values, effects, log)
+        return PaulLog(log.t.copy(), log.u.copy(), {"tip": pred[:, :3].copy()},
+                       dict(log.meta), volts=pred[:, 3:6].copy())
+
+    def channel_names(self) -> list[str]:
+        return ["tip_x", "tip_y", "tip_z", "v1", "v2", "v3"]
 
     def measured(self, log) -> np.ndarray:
         if not isinstance(log, PaulLog):
@@ -140,6 +159,9 @@ class PaulAdapter(LoopAdapter):
         if len(k) < 6:
             return {g.key: g.sigma for g in self.groups}
         d = np.diff(M[k], axis=0)
+        load = getattr(log, "load", None)
+        if load is not None:  # pairs under the same recorded load only
+            d = d[np.diff(load[k]) == 0]
         return {g.key: float(np.sqrt(np.mean(d[:, list(g.columns)] ** 2) / 2))
                 for g in self.groups}
 

@@ -52,14 +52,8 @@ class PaulSimulator:
             raise ValueError(f"effect listed twice: {names}")
         self.robot = robot
         self.effects = list(effects)
-        opts = pspec.ModelOptions.nominal(robot)
-        for e in self.effects:
-            if e.implements("edit_model"):
-                e.edit_model(opts, robot)
-        self.opts = opts
-        self.model = pspec.build_model(robot, opts)
-        self.data = mujoco.MjData(self.model)
-        self.solver = StaticSolver(self.model, self.data)
+        self.load = None  # recorded load (extra segments) of the current rows; None: unknown
+        self._build()
         self.nu = self.model.nu
         self.valves = ValveBank(robot.pneumatics)
         self.measurement = Measurement(robot.camera_noise_m)
@@ -67,13 +61,45 @@ class PaulSimulator:
         self._response_fx = [e for e in self.effects if hasattr(e, SENSOR_HOOKS[1])]
         if len(self._response_fx) > 1:
             raise ValueError("only one effect may define the cords' resistance response")
-        self._tip = self.model.site("tip").id
-        self._base = self.model.site("base_frame").id
-        self._sensors = np.array([self.model.tendon(f"sensor{i + 1}").id for i in range(3)])
         # free cord length: the rest length on the undeformed body, less the prestrain
         mujoco.mj_fwdPosition(self.model, self.data)
         self.cord_free_m = self.data.ten_length[self._sensors] / (1.0 + robot.sensors.prestrain)
         self.reset()
+
+    def _build(self) -> None:
+        """Compile the body with the effects' edits (and the recorded load, for payload)."""
+        opts = pspec.ModelOptions.nominal(self.robot)
+        opts.logged_segments = self.load
+        for e in self.effects:
+            if e.implements("edit_model"):
+                e.edit_model(opts, self.robot)
+        self.opts = opts
+        self.model = pspec.build_model(self.robot, opts)
+        self.data = mujoco.MjData(self.model)
+        self.solver = StaticSolver(self.model, self.data)
+        self._tip = self.model.site("tip").id
+        self._base = self.model.site("base_frame").id
+        self._sensors = np.array([self.model.tendon(f"sensor{i + 1}").id for i in range(3)])
+
+    def set_load(self, segments) -> None:
+        """The experimental load of the next rows: ``segments`` extra non-actuated segments hung
+        below the connector (0, 1 or 2; seed 001's load tests). Only an effect that acts on the
+        recorded load (``payload``) rebuilds the body with it; the nominal model ignores it. The
+        bladders keep their air, time and effect states go on, the body re-settles statically."""
+        n = float(segments)
+        if n not in (0.0, 1.0, 2.0):
+            raise ValueError(f"load must be 0, 1 or 2 extra segments, got {segments!r}")
+        n = int(n)
+        if n == self.load:
+            return
+        self.load = n
+        if not any(getattr(e, "uses_load", False) for e in self.effects):
+            return
+        self._build()
+        self.q = np.zeros(self.model.nq)
+        self._last_key = None
+        self.solve_static()
+        self._update_sensors()
 
     # ------------------------------------------------------------------ state
     def reset(self, rng: np.random.Generator | None = None) -> None:

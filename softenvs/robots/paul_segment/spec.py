@@ -96,11 +96,14 @@ class ModelOptions:
     """Edits that effects make to the model before it is compiled (the ``edit_model`` hook).
 
     extra_segments: non-actuated segments hung below the connector (payload, seed: 1 or 2).
-    tip_mass: extra point mass on the last connector (kg).
+    tip_mass: extra point mass on the last connector (kg). logged_segments: the load a log
+    records for the current rows (count of extra segments; None: not recorded), set by the
+    simulator before the effects edit the model; only ``payload`` acts on it.
     """
 
     extra_segments: int = 0
     tip_mass: float = 0.0
+    logged_segments: int | None = None
 
     @classmethod
     def nominal(cls, robot: "RobotSpec") -> "ModelOptions":

@@ -6,6 +6,12 @@ completely deflated to avoid hysteresis effects"), then the inflation; (3) after
 hold the tip position (camera, mm) and the three cord voltages (V) are recorded. The seed takes
 about 5 s per point: here 2.5 s hold after the deflation and 2.5 s after the inflation.
 
+Load tests (seed 001, section 4.3; ``loads``): the same points repeated with 0, 1 or 2 extra
+non-actuated segments hung below the segment, the load recorded on every row (``load``, CSV
+column ``load_segments``): a known experimental condition that the ``payload`` effect acts on
+and the nominal model ignores. One load cannot tell a hung segment from a softer body; several
+can.
+
 Rows: two per point (deflation, inflation). ``t_s`` is when the row's command is sent, the
 measured columns are read at the end of its hold (``t_s + hold_s``, in the sidecar), because a
 valve command needs up to 1 s of air flow before the body settles.
@@ -32,20 +38,28 @@ UNITS = {"t_s": "s", "u": "ms (signed valve time: > 0 inlet, < 0 exhaust)",
 class PaulLog(Log):
     """A softenvs.logs.Log whose commands are valve times (ms), plus the cord voltages.
 
-    t (N,) s; u (N, 3) ms; pos {"tip": (N, 3) mm, base frame}; volts (N, 3) V; meta.
+    t (N,) s; u (N, 3) ms; pos {"tip": (N, 3) mm, base frame}; volts (N, 3) V; meta; load
+    (N,) extra non-actuated segments hung below the segment on each row (count, the seed's load
+    tests), or None where the log does not record it.
     """
 
     volts: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+    load: np.ndarray | None = None
 
     def save(self, path) -> Path:
-        """CSV ``t_s, u1..u3 (ms), tip_{x,y,z}_mm, v1_V..v3_V`` and a JSON sidecar."""
+        """CSV ``t_s, u1..u3 (ms), tip_{x,y,z}_mm, v1_V..v3_V[, load_segments]`` and a JSON
+        sidecar (``load_segments`` only where the log records the load)."""
         path = Path(path)
         if path.suffix != ".csv":
             path = path.with_suffix(".csv")
         path.parent.mkdir(parents=True, exist_ok=True)
         header = (["t_s", "u1", "u2", "u3"] + [f"tip_{a}_mm" for a in "xyz"]
                   + ["v1_V", "v2_V", "v3_V"])
-        rows = np.column_stack([self.t, self.u, self.pos["tip"], self.volts])
+        cols = [self.t, self.u, self.pos["tip"], self.volts]
+        if self.load is not None:
+            header.append("load_segments")
+            cols.append(self.load)
+        rows = np.column_stack(cols)
         with path.open("w", newline="") as f:
             w = csv.writer(f)
             w.writerow(header)
@@ -58,11 +72,15 @@ class PaulLog(Log):
 
 
 def synth(n_commands: int, seed: int, effects=None, hold_s: float = 2.5,
-          noise: bool = True) -> PaulLog:
+          noise: bool = True, loads=None) -> PaulLog:
     """A log of ``n_commands`` protocol points (2 rows each) from PaulSegment-v0.
 
     effects: as for the env (the hidden effects of the synthetic robot). hold_s: hold after each
-    command (s), >= 1 s. noise: camera (0.5 mm) and INA (5 mV) noise. Same arguments, same log.
+    command (s), >= 1 s. noise: camera (0.5 mm) and INA (5 mV) noise. loads: None (the load is
+    not recorded; a hidden ``payload`` hangs its ``segments``), or the seed's load tests, e.g.
+    (0, 1, 2): the same ``n_commands`` points repeated under each load (extra non-actuated
+    segments, recorded in the ``load`` column; the robot carries them where ``payload`` is
+    among the effects), 2 n len(loads) rows. Same arguments, same log.
     """
     n = int(n_commands)
     if n != n_commands or n < 1:
@@ -75,17 +93,24 @@ def synth(n_commands: int, seed: int, effects=None, hold_s: float = 2.5,
     times = np.stack([combos // 441, (combos // 21) % 21, combos % 21], axis=1) * 50.0
     env.reset(seed=int(seed))
     deflate = np.full(3, -env.robot.t_max_ms)
-    t, u, tip, volts = [], [], [], []
-    for k in range(n):
-        for cmd in (deflate, times[k]):
-            t.append(env.sim.t)
-            obs, *_ = env.step(cmd)
-            u.append(cmd)
-            volts.append(obs[:3])
-            tip.append(obs[3:6] * 1e3)
+    t, u, tip, volts, load = [], [], [], [], []
+    for L in (None,) if loads is None else tuple(loads):
+        if L is not None:
+            env.sim.set_load(L)  # the operator hangs L extra segments (the valves are vented)
+        for k in range(n):
+            for cmd in (deflate, times[k]):
+                t.append(env.sim.t)
+                obs, *_ = env.step(cmd)
+                u.append(cmd)
+                volts.append(obs[:3])
+                tip.append(obs[3:6] * 1e3)
+                load.append(L)
     meta = {"env": ENV_ID, "source": f"synth(n_commands={n}, seed={seed}, effects={effects!r})",
             "units": UNITS, "hold_s": hold_s, "measured_at": "t_s + hold_s (end of the hold)",
             "protocol": "seed 001: full deflation, then unique inflation times on a 50 ms grid",
             "effects": [e.name for e in env.sim.effects]}
+    if loads is not None:
+        meta["loads_segments"] = [int(L) for L in loads]
     env.close()
-    return PaulLog(np.array(t), np.array(u), {"tip": np.array(tip)}, meta, np.array(volts))
+    return PaulLog(np.array(t), np.array(u), {"tip": np.array(tip)}, meta, np.array(volts),
+                   None if loads is None else np.array(load, float))

@@ -75,9 +75,11 @@ class SoftPneumaticEnv(SoftRobotEnv):
                              "fitted model goes in its rig file (model: key)")
         measurement = None
         if model is not None:
-            from ...modelfile import load_model, robot_from_dict
+            from ...modelfile import is_loop_model, load_model, robot_from_dict
 
             doc = load_model(model)
+            if is_loop_model(doc):
+                raise ValueError(f"{model} is a model of {doc['env']}, not of a pneumatic manipulator")
             robot = robot_from_dict(pspec.RobotSpec, pspec.SegmentSpec, doc["robot"])
             if robot.n_segments != n_segments:
                 raise ValueError(f"{model}: a {robot.n_segments}-segment model cannot drive a "

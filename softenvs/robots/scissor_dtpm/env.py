@@ -47,10 +47,15 @@ class ScissorDTPMEnv(SoftRobotEnv):
     **Arguments**: ``step_mode`` "quasistatic" (default: the command is applied, ``settle_time``
     = 2 s pass, the servo-held static equilibrium under gravity and load is returned, by a
     Newton solve of the closed-loop mechanism) or "dynamic" (``control_period`` = 0.05 s of
-    0.5 ms implicit MuJoCo steps, servo set points slewing at 5 rad/s; ``compliance`` is
-    quasi-static only and raises ValueError here); ``effects``: None | "all" | [names] | {name: {param: value}}
+    0.5 ms implicit MuJoCo steps, servo set points slewing at 5 rad/s; ``compliance``'s flex
+    hinges are damped there, RobotSpec.flex_damping / flex_armature);
+    ``effects``: None | "all" | [names] | {name: {param: value}}
     among ``clearance``, ``compliance``, ``payload``, ``quantization`` (shared/EFFECTS.md);
-    ``robot``: a ``spec.RobotSpec``; ``noise``: motion-capture (0.1 mm) and load-sensor (0.5 g)
+    ``model``: a model file of this env written by ``softenvs calibrate`` (softenvs-model/1,
+    softenvs.loop.model): the fitted nominal parameters and effects, with ``effects`` on top (a
+    mapping overrides by name, names are added); not with ``robot`` or the hardware backend;
+    its servo horn offsets and motion-capture origin then shift the servo targets, encoders and
+    platform position (``loop.OffsetScissorSim``); ``robot``: a ``spec.RobotSpec``; ``noise``: motion-capture (0.1 mm) and load-sensor (0.5 g)
     noise on observations; ``render_mode``: "rgb_array"; ``invalid_action``: "clip" | "raise".
     ``backend``: "sim" (default) or "hardware" with ``rig=FILE`` (a hw_bridge rig YAML: the same
     spaces and info on the real devices; ``effects`` then must be None).
@@ -69,15 +74,20 @@ class ScissorDTPMEnv(SoftRobotEnv):
                  control_period: float = 0.05, robot: dspec.RobotSpec | None = None,
                  noise: bool = True, success_tolerance: float = 5e-3,
                  render_mode: str | None = None, invalid_action: str = "clip",
-                 backend: str = "sim", rig=None):
+                 backend: str = "sim", rig=None, model: str | None = None):
+        if model is not None and robot is not None:
+            raise ValueError("model= sets the robot; pass model= or robot=, not both")
         robot = robot if robot is not None else dspec.RobotSpec()
+        make = None
+        if model is not None:  # the fitted offsets and the file's effects
+            from ...loop.model import env_setup
+            from .loop import DtpmAdapter
+
+            robot, make = env_setup(model, DtpmAdapter(robot), effects, backend)
+            effects = None
         effs = parse_effects(effects, robot)
-        if step_mode == "dynamic" and any(e.name == "compliance" for e in effs):
-            raise ValueError("compliance is quasi-static only in ScissorDTPM-v0 (the flexible "
-                             "links' time-stepped dynamics is not reliable yet); use "
-                             "step_mode='quasistatic' or drop compliance")
         sim, hw = select_backend(backend, rig, effects, robot,
-                                 lambda: ScissorSim(robot, effs, Measurement()),
+                                 make or (lambda: ScissorSim(robot, effs, Measurement())),
                                  "hw_bridge.dtpm:DtpmHardwareBackend")
         super().__init__(sim, step_mode, settle_time, control_period, render_mode,
                          invalid_action=invalid_action)

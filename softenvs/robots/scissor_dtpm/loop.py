@@ -24,7 +24,8 @@ noise): a ``servo_kp_scale`` in [0.2, 5] fitted to 0.62 on an 18-command nominal
 flag, i.e. it fitted noise, and every extra mechanical parameter costs a full replay per Jacobian.
 
 Replay (as synth.synth does it): the commands are split into the protocol's six consecutive load
-blocks (``np.array_split``, loads synth.LOADS_KG); each block starts a fresh ScissorSim at the home
+blocks (``np.array_split``, loads synth.LOADS_KG); each block starts a fresh ``OffsetScissorSim``
+(the ScissorSim with the horn offsets, also what ``gym.make(..., model=FILE)`` runs) at the home
 pose; each command is sent, held and solved statically, then read noise-free. The loads are
 carried only when ``payload`` is in the model: its ``mass_kg`` is then the load of the heaviest
 block (300 g in the protocol) and block b carries ``mass_kg * LOADS_KG[b] / LOADS_KG[-1]`` (the
@@ -59,6 +60,31 @@ from .synth import synth as _synth
 ENC_STEP_DEG = 360.0 / 4096  # one count of the 12-bit encoder (deg)
 MECH = ("servo1_offset_deg", "servo2_offset_deg")
 PER_BLOCK = ("payload", "clearance")  # a load per block / a state that restarts at home
+
+
+class OffsetScissorSim(ScissorSim):
+    """ScissorSim with the loop's fitted offsets: servo horn offsets ``horn_offset_rad`` (the
+    shaft sits at the encoder-frame target plus the offset; the encoders report the shaft minus
+    it) and the motion-capture origin ``frame_offset_m`` (X, Y of {B}, added to the platform
+    position). What ``gym.make("ScissorDTPM-v0", model=FILE)`` runs."""
+
+    def __init__(self, robot, effects=(), measurement=None, horn_offset_rad=(0.0, 0.0),
+                 frame_offset_m=(0.0, 0.0)):
+        self.horn_offset = np.asarray(horn_offset_rad, float).reshape(2)
+        self.frame_offset = np.asarray(frame_offset_m, float).reshape(2)
+        super().__init__(robot, effects, measurement)
+
+    def command(self, pwm) -> None:
+        super().command(pwm)
+        self.target = self.target + self.horn_offset
+
+    def platform_position(self) -> np.ndarray:
+        return super().platform_position() + self.frame_offset
+
+    def encoder_angles(self) -> np.ndarray:
+        a = self.servo_angles() - self.horn_offset  # in the encoder's frame
+        q = self._by.get("quantization")
+        return q.encoder(a) if q is not None else a
 
 
 class DtpmAdapter(LoopAdapter):
@@ -114,7 +140,6 @@ class DtpmAdapter(LoopAdapter):
         off = np.deg2rad([vals["servo1_offset_deg"], vals["servo2_offset_deg"]])
         n = len(log)
         out = np.zeros((n, 5))
-        home = K.angle_to_pwm(np.array(robot.theta_ref))
         # without a per-block load or state the equilibria do not depend on the path (each static
         # solve starts from the rigid pose), so one sim replays the whole log
         per_block = any(e.name in PER_BLOCK for e in effects)
@@ -129,19 +154,11 @@ class DtpmAdapter(LoopAdapter):
                     if e.name == "payload":
                         params["mass_kg"] = float(e["mass_kg"]) * LOADS_KG[b] / LOADS_KG[-1]
                     effs.append(type(e)(robot, **params))
-                sim = ScissorSim(robot, effs)
-            quant = next((e for e in sim.effects if e.name == "quantization"), None)
-            if per_block and np.any(off != 0):  # the home pose with the horn offsets
-                sim.command(home)
-                sim.target = sim.target + off
-                sim.solve_static()
+                sim = OffsetScissorSim(robot, effs, horn_offset_rad=off)  # home, offset
             for i in idx:
                 sim.command(log.u[i])
-                sim.target = sim.target + off
                 sim.advance(2.0)  # the protocol's hold (no dtpm effect evolves in time)
-                p, _, m = sim.measure(noise=False)
-                shaft = sim.servo_angles() - off  # in the encoder's frame
-                enc = quant.encoder(shaft) if quant is not None else shaft
+                p, enc, m = sim.measure(noise=False)
                 out[i] = np.r_[p * 1e3, np.rad2deg(enc), m * 1e3]
         self._cache[key] = out
         if len(self._cache) > self._cache_size:
@@ -159,6 +176,36 @@ class DtpmAdapter(LoopAdapter):
         out[:, 0] += vals["platform_dx_mm"]
         out[:, 1] += vals["platform_dy_mm"]
         return out
+
+    def fitted_robot(self, nominal_values: dict) -> dspec.RobotSpec:
+        return self.robot  # the nominal parameters are offsets, not spec values
+
+    def make_sim(self, nominal_values: dict, effects) -> OffsetScissorSim:
+        """The DTPM with the fitted horn offsets and motion-capture origin; ``payload``'s
+        mass_kg is carried as it is (the heaviest block's load of the protocol)."""
+        v = {p.name: float(nominal_values.get(p.name, p.start)) for p in self.nominal}
+        return OffsetScissorSim(self.robot, [type(e)(self.robot, **e.to_dict()) for e in effects],
+                                Measurement(),
+                                horn_offset_rad=np.deg2rad([v["servo1_offset_deg"],
+                                                            v["servo2_offset_deg"]]),
+                                frame_offset_m=1e-3 * np.array([v["platform_dx_mm"],
+                                                                v["platform_dy_mm"]]))
+
+    def simulated_log(self, log, nominal_values: dict, effects) -> ScissorLog:
+        """Platform X, Y (Z 0: the platform moves in the XY plane), encoders and load replayed;
+        other channels of the log are left out."""
+        pred = self.simulate(nominal_values, effects, log)
+        pos = np.column_stack([pred[:, :2], np.zeros(len(log))])
+        meta = dict(log.meta)
+        sim = {"theta1_enc_deg": pred[:, 2].copy(), "theta2_enc_deg": pred[:, 3].copy(),
+               "load_g": pred[:, 4].copy()}
+        order = [n for n in log.channels if n in sim]  # the log's column order
+        return ScissorLog(log.t.copy(), log.u.copy(), {"platform": pos}, meta,
+                          channels={n: sim[n] for n in order + [n for n in sim
+                                                                if n not in order]})
+
+    def channel_names(self) -> list[str]:
+        return ["platform_x", "platform_y", "theta1_enc", "theta2_enc", "load"]
 
     def measured(self, log) -> np.ndarray:
         if not isinstance(log, ScissorLog):

@@ -77,8 +77,14 @@ class RobotSpec:
     servo_torque: stall torque (N m), the actuator's force limit. servo_speed: rated speed (rad/s,
     about 0.2 s per 60 deg): in dynamic mode the set point slews toward the target at this rate. servo_armature: rotor inertia reflected
     through the gear train (kg m^2). joint_damping: viscous damping of every other hinge
-    (N m s/rad), dynamic mode only. theta_ref: joint angles (rad) of the built configuration
-    (qpos0, the env's home pose). timestep: physics step of dynamic mode (s). gravity: m/s^2
+    (N m s/rad), dynamic mode only. flex_damping (N m s/rad), flex_armature (kg m^2): the flex
+    hinges of ``compliance`` in dynamic mode: the links' material and pin damping (damping ratio
+    about 3 of the kink mode at the default EI: the sway of the flexible mechanism then settles
+    within about 3 s) and an added rotational inertia that keeps that mode
+    near 160 Hz, resolved by the 0.5 ms step (with only the half-links' own 5e-5 kg m^2 it sits
+    near 270 Hz and the time-stepped mechanism diverges). Neither changes a static equilibrium,
+    so quasi-static and dynamic modes agree at rest. theta_ref: joint angles (rad) of the built
+    configuration (qpos0, the env's home pose). timestep: physics step of dynamic mode (s). gravity: m/s^2
     along -Y.
     """
 
@@ -96,6 +102,8 @@ class RobotSpec:
     servo_speed: float = 5.0
     servo_armature: float = 0.05
     joint_damping: float = 0.05
+    flex_damping: float = 1.0
+    flex_armature: float = 1.0e-4
     theta_ref: tuple[float, float] = (math.radians(35.0), math.radians(35.0))
     timestep: float = 5e-4
     gravity: float = 9.81
@@ -329,6 +337,8 @@ def build_spec(robot: RobotSpec, opts: ModelOptions | None = None, *,
         for j in spec.joints:
             if j.name.endswith("_flex"):
                 j.stiffness = [k_flex, 0.0, 0.0]
+                j.damping = [robot.flex_damping, 0.0, 0.0]
+                j.armature = robot.flex_armature
 
     lo_c, hi_c = K.ANGLE_MIN, K.ANGLE_MAX
     for li in (1, 2):

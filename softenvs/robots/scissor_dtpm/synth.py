@@ -9,6 +9,13 @@ and sampled once at the end of its hold (quasi-static). Commands are drawn unifo
 PWM square, or (``sampling="manipulability"``, the seed's proposal) with density proportional
 to 1/w, w the paper's manipulability eq. (7), so folded (low-w) configurations get more samples.
 
+``approach="bidirectional"`` (backlash protocol, as in bidirectional positioning tests):
+every command is preceded by a pre-position command ``APPROACH_PWM`` = 50 us (5 deg, more than
+any play) to a random side per servo, also held and measured, so each target is reached moving
+up or down: where the joint friction holds a link (deployed, light), the side it rests on in
+its play follows the approach direction, while a direct random sequence reaches those
+deployed targets mostly from the folded side.
+
 The loads are only carried when ``payload`` is among the effects (its ``mass_kg`` is then set
 per block); without it every block is at 0 g. Output: a ``ScissorLog`` (a softenvs.logs.Log):
 ``t`` s, ``u`` PWM (us), ``pos["platform"]`` (X, Y, 0) mm in {B} (motion capture, with noise),
@@ -32,6 +39,7 @@ from . import spec as dspec
 from .sim import ScissorSim
 
 LOADS_KG = (0.0, 0.05, 0.10, 0.15, 0.20, 0.30)
+APPROACH_PWM = 50.0  # us (5 deg): bidirectional approach distance, larger than any play
 ENV_ID = "ScissorDTPM-v0"
 
 
@@ -76,18 +84,36 @@ def _commands(n: int, rng: np.random.Generator, sampling: str) -> np.ndarray:
     raise ValueError(f"sampling must be 'uniform' or 'manipulability', got {sampling!r}")
 
 
+def _approach(U: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    """Bidirectional approach: before every target a pre-position command APPROACH_PWM away
+    from it on a random side per servo (clipped to the PWM range), so the target is reached
+    moving up or down (the reversal that takes up a backlash); rows pre, target, pre, ..."""
+    side = rng.choice([-1.0, 1.0], U.shape)
+    pre = np.clip(U + side * APPROACH_PWM, K.PWM_MIN, K.PWM_MAX)
+    out = np.empty((2 * len(U), 2))
+    out[0::2], out[1::2] = pre, U
+    return out
+
+
 def synth(n_commands: int, seed: int, effects=None, sampling: str = "uniform",
           settle_time: float = 2.0, noise: bool = True,
-          robot: dspec.RobotSpec | None = None) -> ScissorLog:
-    """A seed-002-protocol log of ``n_commands`` held PWM commands (see the module docstring)."""
+          robot: dspec.RobotSpec | None = None, approach: str = "direct") -> ScissorLog:
+    """A seed-002-protocol log of ``n_commands`` held PWM commands (see the module docstring).
+
+    approach: "direct" (one row per command) or "bidirectional" (every command preceded by a
+    pre-position row APPROACH_PWM to a random side per servo: 2 n rows, all measured)."""
     if int(n_commands) < 1:
         raise ValueError(f"n_commands must be >= 1, got {n_commands}")
     if settle_time <= 0:
         raise ValueError("settle_time must be positive (s)")
-    n = int(n_commands)
+    if approach not in ("direct", "bidirectional"):
+        raise ValueError(f"approach must be 'direct' or 'bidirectional', got {approach!r}")
     robot = robot or dspec.RobotSpec()
     rng = np.random.default_rng(seed)
-    U = _commands(n, rng, sampling)
+    U = _commands(int(n_commands), rng, sampling)
+    if approach == "bidirectional":
+        U = _approach(U, rng)
+    n = len(U)
     base = parse_effects(effects, robot)
     with_payload = any(e.name == "payload" for e in base)
     blocks = np.array_split(np.arange(n), len(LOADS_KG))
@@ -116,6 +142,7 @@ def synth(n_commands: int, seed: int, effects=None, sampling: str = "uniform",
     meta = {"env": ENV_ID, "source": f"softenvs scissor_dtpm synth seed={seed}",
             "effects": {e.name: e.to_dict() for e in base},
             "loads_g": [1e3 * m for m in LOADS_KG] if with_payload else [0.0],
+            "approach": approach,
             "protocol": f"seed 002: {sampling} PWM pairs in [1100, 1700] us, six load blocks "
                         f"{[int(1e3 * m) for m in LOADS_KG]} g, hold {settle_time} s, one sample "
                         "at the end of each hold",

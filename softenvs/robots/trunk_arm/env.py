@@ -50,7 +50,10 @@ class TrunkArmEnv(SoftRobotEnv):
     ``effects``: None | "all" | [names] | {name: {param: value}}, names of shared/EFFECTS.md
     available for this robot: ``sensor_nonlinearity``, ``dynamics`` (with ``dynamics`` the
     quasi-static step time-steps the physics through ``settle_time``, so the returned pose is
-    not an equilibrium); ``n_links``: links per segment; ``robot``: a ``RobotSpec``;
+    not an equilibrium); ``model``: a model file of this env written by ``softenvs calibrate`` (softenvs-model/1,
+    softenvs.loop.model): the fitted nominal parameters and effects, with ``effects`` on top (a
+    mapping overrides by name, names are added); not with ``robot`` or the hardware backend;
+    ``n_links``: links per segment; ``robot``: a ``RobotSpec``;
     ``noise``: add measurement noise; ``render_mode``: "rgb_array".
     ``backend``: "sim" (default) or "hardware" with ``rig=FILE`` (a hw_bridge rig YAML: the same
     spaces and info on the real devices; ``effects`` then must be None).
@@ -69,14 +72,22 @@ class TrunkArmEnv(SoftRobotEnv):
                  control_period: float = 0.05, n_links: int | None = None, robot=None,
                  noise: bool = True, success_tolerance: float = 5e-3,
                  render_mode: str | None = None, invalid_action: str = "clip",
-                 backend: str = "sim", rig=None):
+                 backend: str = "sim", rig=None, model: str | None = None):
+        if model is not None and robot is not None:
+            raise ValueError("model= sets the robot; pass model= or robot=, not both")
         robot = robot if robot is not None else tspec.RobotSpec()
         if n_links is not None:
             if int(n_links) < 1:
                 raise ValueError(f"n_links must be >= 1, got {n_links}")
             robot = robot.replace(n_links=int(n_links))
-        sim, hw = select_backend(backend, rig, effects, robot,
-                                 lambda: TrunkSimulator(robot, parse_effects(effects, robot)),
+        make = lambda: TrunkSimulator(robot, parse_effects(effects, robot))  # noqa: E731
+        if model is not None:  # the fitted arm and strips (n_links kept), the file's effects
+            from ...loop.model import env_setup
+            from .loop import TrunkAdapter
+
+            robot, make = env_setup(model, TrunkAdapter(robot), effects, backend)
+            effects = None
+        sim, hw = select_backend(backend, rig, effects, robot, make,
                                  "hw_bridge.trunk:TrunkHardwareBackend")
         super().__init__(sim, step_mode, settle_time, control_period, render_mode,
                          invalid_action=invalid_action)

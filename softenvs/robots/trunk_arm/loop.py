@@ -47,6 +47,15 @@ SENSOR_EFFECTS = ("sensor_nonlinearity",)  # read-out only: no hook touches the 
 MECH = ("EI_scale", "EA_scale", "gain_scale")
 
 
+def _quat(R) -> np.ndarray:
+    """Rotation matrix (3, 3) -> unit quaternion (w, x, y, z), as the trunk logs store it."""
+    import mujoco
+
+    q = np.zeros(4)
+    mujoco.mju_mat2Quat(q, np.asarray(R, float).reshape(-1))
+    return q
+
+
 class _RecordingSim(TrunkSimulator):
     """TrunkSimulator that records the strains and elapsed times of every strip update."""
 
@@ -127,6 +136,7 @@ class TrunkAdapter(LoopAdapter):
         sim.reset(np.random.default_rng(0))
         sim.solve_static()  # at rest: the strips' first update
         P = np.empty((len(log), 9))
+        Q = np.empty((len(log), 3, 4))  # frame orientations (w, x, y, z), for simulated logs
         marks = np.empty(len(log), int)  # index of the strip update each row reads
         prev = None
         for k, (t, u) in enumerate(zip(log.t, log.u)):
@@ -136,11 +146,13 @@ class TrunkAdapter(LoopAdapter):
                 sim.command(u)
                 prev = u
             sim.solve_static()
-            P[k] = sim.tip_poses()[0].ravel() * 1e3
+            pos, rot = sim.tip_poses()
+            P[k] = pos.ravel() * 1e3
+            Q[k] = [_quat(R) for R in rot]
             marks[k] = len(sim.strain_log) - 1
         E = np.array([e for e, _ in sim.strain_log])
         dts = np.array([dt for _, dt in sim.strain_log])
-        out = (P, E, dts, marks)
+        out = (P, E, dts, marks, Q)
         self._cache[key] = out
         if len(self._cache) > self._cache_size:
             self._cache.popitem(last=False)
@@ -164,10 +176,36 @@ class TrunkAdapter(LoopAdapter):
         vals = {p.name: float(nominal_values.get(p.name, p.start)) for p in self.nominal}
         mech = [e for e in effects if e.name not in SENSOR_EFFECTS]
         sens = [e for e in effects if e.name in SENSOR_EFFECTS]
-        P, E, dts, marks = self._mechanics(vals, mech, log)
+        P, E, dts, marks, Q = self._mechanics(vals, mech, log)
         R0, G = self.sensor_spec(vals).per_strip(3)
         V = self.readout(E, dts, G, R0, sens[0] if sens else None)
         return np.column_stack([P, V[marks]])
+
+    def fitted_robot(self, nominal_values: dict) -> tspec.RobotSpec:
+        return self.apply_nominal({p.name: float(nominal_values.get(p.name, p.start))
+                                   for p in self.nominal})
+
+    def make_sim(self, nominal_values: dict, effects) -> TrunkSimulator:
+        """TrunkSimulator of the fitted arm with the fitted strips (R0, gauge per cut)."""
+        vals = {p.name: float(nominal_values.get(p.name, p.start)) for p in self.nominal}
+        robot = self.apply_nominal(vals)
+        return TrunkSimulator(robot, [type(e)(robot, **e.to_dict()) for e in effects],
+                              sensors=self.sensor_spec(vals))
+
+    def simulated_log(self, log, nominal_values: dict, effects) -> TrunkLog:
+        """The replay's frame positions and orientations and strip voltages as a TrunkLog."""
+        pred = self.simulate(nominal_values, effects, log)
+        vals = {p.name: float(nominal_values.get(p.name, p.start)) for p in self.nominal}
+        Q = self._mechanics(vals, [e for e in effects if e.name not in SENSOR_EFFECTS], log)[4]
+        roles = self.robot.tip_sensor_names()
+        return TrunkLog(log.t.copy(), log.u.copy(),
+                        {r: pred[:, 3 * i:3 * i + 3].copy() for i, r in enumerate(roles)},
+                        dict(log.meta), quat={r: Q[:, i].copy() for i, r in enumerate(roles)},
+                        voltage=pred[:, 9:21].copy())
+
+    def channel_names(self) -> list[str]:
+        return ([f"{r}_{a}" for r in self.robot.tip_sensor_names() for a in "xyz"]
+                + [f"v{i + 1}" for i in range(12)])
 
     def measured(self, log) -> np.ndarray:
         if not isinstance(log, TrunkLog):

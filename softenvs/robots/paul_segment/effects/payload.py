@@ -15,9 +15,17 @@ class Payload(Effect):
     connector. Hanging below a bent segment their weight pulls its tip back toward the vertical
     and stretches it along its axis, so the tip the controller was trained on moves.
 
-    segments: number of extra segments (0, 1 or 2; an integer, configuration, not fitted).
-    tip_mass_kg: point mass on the last connector (kg).
+    The load is a known experimental condition: a log that records it per row (PaulLog.load,
+    column ``load_segments``, the seed's load tests: the same commands with 0, 1 and 2 extra
+    segments) sets the count row by row (the simulator's ``set_load``), and ``segments`` is then
+    not used; the nominal model (without this effect) ignores the recorded load. A log without
+    the column is taken at the configuration ``segments``.
+
+    segments: number of extra segments (0, 1 or 2; an integer, configuration, not fitted) where
+    the log does not record the load. tip_mass_kg: point mass on the last connector (kg).
     """
+
+    uses_load = True  # PaulSimulator.set_load rebuilds the body with the recorded count
 
     name = "payload"
     robots = ("paul",)
@@ -35,5 +43,7 @@ class Payload(Effect):
             raise ValueError(f"payload segments must be an integer 0, 1 or 2, got {n}")
 
     def edit_model(self, opts, robot) -> None:
-        opts.extra_segments = int(round(float(self["segments"])))
+        logged = opts.logged_segments
+        opts.extra_segments = (int(logged) if logged is not None
+                               else int(round(float(self["segments"]))))
         opts.tip_mass = float(self["tip_mass_kg"])

@@ -18,7 +18,10 @@ dynamic mode MuJoCo's joint limits and frictionloss do the same natively and the
 back from the play hinge. Default play 0.04 rad (2.3 deg: gear backlash plus the joints' radial
 clearances reflected to the servo), friction 2.5 N m (the load torque per servo is about
 1.7 N m deployed and 4 N m folded without payload: memory where deployed and light). Residual signature: jumps when the direction
-of motion reverses, with a dead zone.
+of motion reverses, with a dead zone. Identification: on the loaded face the play is a horn
+offset; only the direction memory tells it apart (synth approach="bidirectional" shows it), and
+which rows stick depends on ``friction_Nm`` as a threshold, so a log's cost is piecewise
+constant in it (a gradient fit keeps its start; a start off the true bracket leaves play small).
 """
 
 from __future__ import annotations

@@ -1,0 +1,181 @@
+"""Benchmark ``rl``: PPO and SAC vs a learned-IK FNN at the same number of robot interactions.
+
+``python -m agents.bench rl [--quick] [--json F] [--seed S]`` (or ``python -m agents.rl.bench``
+with ``--logdir D`` and ``--steps N``). For each env (quick: SoftPneumatic1Seg-v0 and
+PaulSegment-v0; full: all six), on its quasi-static reaching task with one command per episode:
+
+- PPO and SAC (Stable-Baselines3) are trained for N env steps, i.e. N commands to the robot;
+- an FNN inverse model is trained on a log of N random commands, each from rest (the same N
+  interactions, agents/rl/ik.py);
+- all are evaluated on the same fixed seeded reachable targets (the env's own goal sampler,
+  seeds disjoint from training) on the noise-free env, one command per target, with two
+  references: the mid-range command and a random command.
+
+Rows: {"method", "setting" ("ENV N=..."), "metric", "ours", "paper": None}; metrics
+``mean_err_mm``/``median_err_mm`` (``_deg`` for FiberSPA-v0, whose task is a tip direction),
+``success_rate`` (the env's ``is_success``: 1 mm for the pneumatic arms, 5 mm for PAUL, the
+trunk and the DTPM, 1 deg for FiberSPA) and ``train_s`` (wall time of training, this machine).
+Policies (.zip), provenance (.json) and TensorBoard logs go to ``logdir`` (default: a new
+temporary directory, printed on stderr).
+"""
+
+from __future__ import annotations
+
+import os
+
+for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+
+import argparse  # noqa: E402
+import sys  # noqa: E402
+import tempfile  # noqa: E402
+import time  # noqa: E402
+import warnings  # noqa: E402
+from dataclasses import dataclass, field  # noqa: E402
+
+import numpy as np  # noqa: E402
+
+QUICK_ENVS = ("SoftPneumatic1Seg-v0", "PaulSegment-v0")
+ALL_ENVS = ("SoftPneumatic2Seg-v0", "SoftPneumatic1Seg-v0", "PaulSegment-v0", "FiberSPA-v0",
+            "TrunkArm-v0", "ScissorDTPM-v0")
+
+
+@dataclass
+class RLConfig:
+    """Sizes of a run. n_steps: the budget N (commands) of every method; n_targets: evaluation
+    goals (reset seeds target_seed ...); fnn_epochs: full-batch epochs of the inverse FNN."""
+
+    envs: tuple = ALL_ENVS
+    n_steps: int = 2000
+    n_targets: int = 100
+    fnn_epochs: int = 2000
+    seed: int = 0
+    target_seed: int = 50_000
+    algos: tuple = ("ppo", "sac")
+    logdir: str | None = None
+    quick: bool = field(default=False)
+
+    @classmethod
+    def quick_cfg(cls, seed: int = 0, **kw) -> "RLConfig":
+        return cls(**{**dict(envs=QUICK_ENVS, n_steps=500, n_targets=30, fnn_epochs=1000,
+                             seed=seed, quick=True), **kw})
+
+
+def _row(method, setting, metric, ours):
+    return {"method": method, "setting": setting, "metric": metric, "ours": float(ours),
+            "paper": None}
+
+
+def _note(msg: str) -> None:
+    print(f"[agents.rl {time.strftime('%H:%M:%S')}] {msg}", file=sys.stderr, flush=True)
+
+
+def run(cfg: RLConfig | None = None, verbose: bool = False, note=None) -> list[dict]:
+    """The benchmark's rows (module docstring)."""
+    import torch
+
+    from .ik import InverseFNN, collect
+    from .tasks import make_targets
+    from .train import evaluate, train
+
+    cfg = cfg or RLConfig()
+    note = note or _note
+    torch.set_num_threads(1)
+    logdir = cfg.logdir or tempfile.mkdtemp(prefix="softenvs-rl-")
+    note(f"rl: policies, provenance and TensorBoard logs in {logdir}")
+    rows = []
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # SB3's and the envs' one-off notices
+        for env_id in cfg.envs:
+            setting = f"{env_id} N={cfg.n_steps}"
+            targets = make_targets(env_id, cfg.n_targets, cfg.target_seed)
+            results = {}
+            for algo in cfg.algos:
+                t0 = time.time()
+                model, _ = train(env_id, algo, cfg.n_steps, cfg.seed, logdir,
+                                 verbose=int(verbose))
+                results[algo.upper()] = (evaluate(model, env_id, targets), time.time() - t0)
+            t0 = time.time()
+            X, A = collect(env_id, cfg.n_steps, cfg.seed)
+            ik = InverseFNN(epochs=cfg.fnn_epochs, random_state=cfg.seed).fit(X, A)
+            results["FNN IK"] = (evaluate(ik, env_id, targets), time.time() - t0)
+            nu = A.shape[1]
+            results["mid-range command"] = (
+                evaluate(lambda obs: np.zeros(nu, np.float32), env_id, targets), None)
+            rng = np.random.default_rng(cfg.seed)
+            results["random command"] = (
+                evaluate(lambda obs: rng.uniform(-1, 1, nu), env_id, targets), None)
+            for method, (res, wall) in results.items():
+                u = res["unit"]
+                rows += [_row(method, setting, f"mean_err_{u}", res["mean"]),
+                         _row(method, setting, f"median_err_{u}", res["median"]),
+                         _row(method, setting, "success_rate", res["success_rate"])]
+                if wall is not None:
+                    rows.append(_row(method, setting, "train_s", wall))
+            note(f"rl: {setting}: " + ", ".join(f"{m} {r['mean']:.3g} {r['unit']}"
+                                                 for m, (r, _) in results.items()))
+    return rows
+
+
+def table(rows: list[dict]) -> str:
+    """Markdown: one line per (env, method) with the metrics as columns."""
+    keys = []
+    for r in rows:
+        if (r["setting"], r["method"]) not in keys:
+            keys.append((r["setting"], r["method"]))
+    val = {(r["setting"], r["method"], r["metric"].split("_err_")[0]): r for r in rows}
+    lines = ["| env, budget | method | mean error | median error | success rate | train s |",
+             "|---|---|---|---|---|---|"]
+    for s, m in keys:
+        mean, med = val[(s, m, "mean")], val[(s, m, "median")]
+        unit = mean["metric"].split("_err_")[1]
+        tr = val.get((s, m, "train_s"))
+        tr = "" if tr is None else f"{tr['ours']:.1f}"
+        lines.append(f"| {s} | {m} | {mean['ours']:.3f} {unit} | {med['ours']:.3f} {unit} | "
+                     f"{val[(s, m, 'success_rate')]['ours']:.2f} | "
+                     f"{tr} |")
+    return "\n".join(lines)
+
+
+def main(argv=None) -> int:
+    import json
+    from pathlib import Path
+
+    ap = argparse.ArgumentParser(prog="python -m agents.rl.bench",
+                                 description=__doc__.split("\n")[0])
+    ap.add_argument("--quick", action="store_true", help="two envs, N=500, 30 targets")
+    ap.add_argument("--steps", type=int, default=None, help="budget N (commands) per method")
+    ap.add_argument("--targets", type=int, default=None, help="evaluation targets per env")
+    ap.add_argument("--envs", default=None, help="comma-separated env ids")
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--logdir", default=None, help="where policies and TensorBoard logs go")
+    ap.add_argument("--json", type=Path, default=None, help="write the rows to this JSON file")
+    args = ap.parse_args(argv)
+    cfg = RLConfig.quick_cfg(args.seed) if args.quick else RLConfig(seed=args.seed)
+    if args.steps is not None:
+        if args.steps < 1:
+            ap.error("--steps must be >= 1")
+        cfg.n_steps = args.steps
+    if args.targets is not None:
+        if args.targets < 1:
+            ap.error("--targets must be >= 1")
+        cfg.n_targets = args.targets
+    if args.envs:
+        envs = tuple(e.strip() for e in args.envs.split(",") if e.strip())
+        bad = [e for e in envs if e not in ALL_ENVS]
+        if bad or not envs:
+            ap.error(f"unknown env(s) {bad}; choose from {', '.join(ALL_ENVS)}")
+        cfg.envs = envs
+    cfg.logdir = args.logdir
+    t0 = time.time()
+    rows = run(cfg)
+    print(table(rows))
+    print(f"\n{len(rows)} rows in {time.time() - t0:.1f} s")
+    if args.json is not None:
+        args.json.parent.mkdir(parents=True, exist_ok=True)
+        args.json.write_text(json.dumps({"benchmark": "rl", "rows": rows}, indent=2))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

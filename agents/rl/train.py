@@ -1,0 +1,176 @@
+"""Train and evaluate Stable-Baselines3 PPO and SAC on a softenvs reaching task.
+
+``train(env_id, algo, total_timesteps, seed, logdir)`` trains on the quasi-static env (one step =
+one command = one robot interaction; ``episode_steps`` commands per episode, the robot vented
+at each reset) and writes into ``logdir``: ``{name}.zip`` (the SB3 model), ``{name}.json``
+(provenance: env, algorithm, budget, seed, hyperparameters, the task's normalisation, versions,
+date, wall time) and TensorBoard events under ``{name}_K/`` (K = 1, 2, ... per rerun in the same
+logdir; the JSON names it). ``evaluate(policy, env_id,
+targets)`` commands the policy (deterministic action) toward fixed goals on the noise-free env
+and returns the errors (mm, or deg for FiberSPA-v0) and the env's success rate.
+"""
+
+from __future__ import annotations
+
+import copy
+import datetime as _dt
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+
+from .tasks import RLTask, goal_stats, make_env, task_for
+
+ALGOS = ("ppo", "sac")
+
+
+def hyperparams(algo: str, total_timesteps: int, episode_steps: int) -> dict:
+    """SB3 keyword arguments for small budgets (a few hundred to a few thousand commands).
+
+    gamma is 0 for one-command episodes (each episode is a separate reach, nothing to bootstrap)
+    and 0.9 otherwise; PPO collects rollouts of about min(256, N/4) steps, a divisor of N so
+    that it sends exactly N commands (at least 16 steps: below that, or for a prime N, PPO
+    rounds its last rollout up and the provenance's robot_interactions says by how much), with
+    mini-batches dividing the rollout; SAC starts learning after min(100, N/5)
+    random steps, one gradient step per command."""
+    gamma = 0.0 if episode_steps == 1 else 0.9
+    n = int(total_timesteps)
+    if algo == "ppo":
+        n_steps = _divisor(n, max(16, min(256, n // 4)))
+        return dict(n_steps=n_steps, batch_size=min(n_steps, _divisor(n_steps, 64)),
+                    n_epochs=10, learning_rate=3e-4, gamma=gamma, gae_lambda=0.95, ent_coef=0.0,
+                    policy_kwargs=dict(net_arch=[64, 64]))
+    if algo == "sac":
+        return dict(learning_starts=int(max(10, min(100, n // 5))), batch_size=64,
+                    buffer_size=max(n, 1000), learning_rate=1e-3, gamma=gamma, tau=0.02,
+                    train_freq=1, gradient_steps=1, policy_kwargs=dict(net_arch=[64, 64]))
+    raise ValueError(f"algo must be one of {ALGOS}, got {algo!r}")
+
+
+def _divisor(n: int, at_most: int) -> int:
+    """The largest divisor of n that is <= at_most, or at_most when that divisor is below a
+    quarter of it (e.g. prime n)."""
+    best = max(d for d in range(1, max(1, at_most) + 1) if n % d == 0)
+    return best if best >= max(2, at_most // 4) else at_most
+
+
+def _versions() -> dict:
+    import stable_baselines3
+    import torch
+
+    import softenvs
+
+    return {"softenvs": str(getattr(softenvs, "__version__", "unknown")),
+            "stable_baselines3": stable_baselines3.__version__, "torch": torch.__version__}
+
+
+def run_name(env_id: str, algo: str, seed: int) -> str:
+    return f"{algo}_{env_id.replace('-', '_')}_s{int(seed)}"
+
+
+def train(env_id: str, algo: str = "ppo", total_timesteps: int = 1000, seed: int = 0,
+          logdir: str | Path = "runs/rl", episode_steps: int = 1, verbose: int = 0,
+          **overrides):
+    """Train ``algo`` ("ppo" | "sac") on ``env_id``'s reaching task for ``total_timesteps``
+    commands; returns (model, path of the .zip). ``overrides`` replace hyperparameters."""
+    import torch
+    from stable_baselines3 import PPO, SAC
+
+    task_for(env_id)  # unknown env -> ValueError before anything is built
+    if algo not in ALGOS:
+        raise ValueError(f"algo must be one of {ALGOS}, got {algo!r}")
+    if int(total_timesteps) < 1 or int(episode_steps) < 1:
+        raise ValueError("total_timesteps and episode_steps must be >= 1")
+    torch.set_num_threads(1)
+    logdir = Path(logdir)
+    logdir.mkdir(parents=True, exist_ok=True)
+    hp = {**hyperparams(algo, total_timesteps, episode_steps), **overrides}
+    env = make_env(env_id, episode_steps)
+    env.reset(seed=int(seed))  # seeds the env's goal sampler and noise
+    env.action_space.seed(int(seed))
+    cls = PPO if algo == "ppo" else SAC
+    name = run_name(env_id, algo, seed)
+    t0 = time.time()
+    model = cls("MlpPolicy", env, seed=int(seed), device="cpu", verbose=verbose,
+                tensorboard_log=str(logdir), **copy.deepcopy(hp))  # SB3 edits policy_kwargs
+    model.learn(total_timesteps=int(total_timesteps), tb_log_name=name, progress_bar=False)
+    wall = time.time() - t0
+    tb_dir = Path(model.logger.get_dir()).name  # {name}_K: SB3 numbers repeated runs
+    path = logdir / f"{name}.zip"
+    model.save(str(path))
+    mu, sd, d0 = goal_stats(env_id)
+    prov = {"env_id": env_id, "algo": algo, "total_timesteps": int(total_timesteps),
+            "robot_interactions": int(model.num_timesteps), "seed": int(seed),
+            "episode_steps": int(episode_steps), "step_mode": "quasistatic",
+            "hyperparams": {k: v for k, v in hp.items()},
+            "task": {"achieved": task_for(env_id).achieved, "goal_mu": list(mu),
+                     "goal_sd": list(sd), "d0": d0, "unit": "m or rad (SI)"},
+            "versions": _versions(), "date": _dt.datetime.now(_dt.timezone.utc).isoformat(),
+            "wall_s": round(wall, 2), "policy": path.name,
+            "solver_resets": _rltask(env).solver_resets,
+            "tensorboard": tb_dir}
+    (logdir / f"{name}.json").write_text(json.dumps(prov, indent=2, default=str))
+    env.close()
+    return model, path
+
+
+def load(path: str | Path):
+    """An SB3 model saved by ``train`` (the algorithm read from its provenance JSON)."""
+    from stable_baselines3 import PPO, SAC
+
+    path = Path(path)
+    meta = path.with_suffix(".json")
+    if not path.exists() or not meta.exists():
+        raise FileNotFoundError(f"{path}: needs the policy .zip and its provenance .json")
+    algo = json.loads(meta.read_text())["algo"]
+    return (PPO if algo == "ppo" else SAC).load(str(path), device="cpu")
+
+
+def _rltask(env) -> RLTask:
+    e = env
+    while not isinstance(e, RLTask):
+        e = e.env
+    return e
+
+
+def evaluate(policy, env_id: str, targets: np.ndarray, episode_steps: int = 1,
+             seed: int = 0) -> dict:
+    """Reach each target from rest with ``policy`` on the noise-free env.
+
+    ``policy``: an SB3 model (deterministic ``predict``), a path to a ``train`` .zip, or a
+    callable obs -> action (both in the RLTask's normalised units). Each target: reset (robot
+    vented, seed ``seed + k``), the goal set to the target, ``episode_steps`` commands; the
+    error after the last one. Returns {"errors" (n,) in "unit" (mm or deg), "mean", "median",
+    "success_rate" (the env's own ``is_success``), "unit", "solver_resets" (tasks.RLTask)}."""
+    import torch
+
+    torch.set_num_threads(1)
+    if isinstance(policy, (str, Path)):
+        policy = load(policy)
+    from stable_baselines3.common.base_class import BaseAlgorithm
+
+    if isinstance(policy, BaseAlgorithm):
+        model = policy
+
+        def policy(obs):  # noqa: F811 - the callable form of an SB3 model
+            return model.predict(obs, deterministic=True)[0]
+    task = task_for(env_id)
+    env = make_env(env_id, episode_steps, noise=False)
+    inner = _rltask(env)
+    errs, succ = [], []
+    for k, g in enumerate(np.asarray(targets, dtype=float)):
+        env.reset(seed=int(seed) + k)
+        obs = inner.set_goal(g)
+        info = {}
+        for _ in range(int(episode_steps)):
+            a = np.clip(np.asarray(policy(obs), dtype=np.float32).reshape(-1), -1.0, 1.0)
+            obs, _, _, _, info = env.step(a)
+        errs.append(info["task_error"])
+        succ.append(bool(info["is_success"]))
+    resets = inner.solver_resets
+    env.close()
+    scale = 1e3 if task.unit == "mm" else 180.0 / np.pi
+    e = np.array(errs) * scale
+    return {"errors": e, "mean": float(e.mean()), "median": float(np.median(e)),
+            "success_rate": float(np.mean(succ)), "unit": task.unit, "solver_resets": resets}

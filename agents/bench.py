@@ -451,6 +451,28 @@ def _seed003(cfg, verbose):  # seed 003 (TrunkArm): agents/seed003/bench.py
 BENCHMARKS.update({"seed002": _seed002, "seed003": _seed003})
 
 
+def _sim2real(cfg, verbose):  # seed 000 sim-to-real on korn2026: agents/seed000/sim2real.py
+    from agents.seed000.sim2real import bench
+    return bench(cfg, verbose, note)
+
+
+def _sample_efficiency(cfg, verbose):  # seed 000 Fig. 5: agents/seed000/sample_efficiency.py
+    from agents.seed000.sample_efficiency import bench
+    return bench(cfg, verbose, note)
+
+
+BENCHMARKS.update({"sim2real": _sim2real, "sample-efficiency": _sample_efficiency})
+
+
+def _rl(cfg, verbose):  # SB3 PPO/SAC vs learned IK at equal interactions: agents/rl/bench.py
+    from agents.rl.bench import RLConfig, run
+    quick = cfg.n_train < Config().n_train
+    return run(RLConfig.quick_cfg(cfg.seed) if quick else RLConfig(seed=cfg.seed), verbose, note)
+
+
+BENCHMARKS.update({"rl": _rl})
+
+
 # ------------------------------------------------------------------------------ output
 def markdown(name: str, rows: list[dict]) -> str:
     lines = [f"### {name}", "",

@@ -82,6 +82,21 @@ def _scalar_state(r: float, L: float) -> tuple[float, float]:
     return th, L * math.sin(th) / th
 
 
+def _dtheta_dh(th: float, L: float) -> tuple[float, float]:
+    """(dz/dr, dtheta/dr) of a CC segment at bend th (rad): axial position z = L sin th / th
+    and tip displacement r = L (1 - cos th) / th (mm), series below th = 1e-2 rad."""
+    if th < 1e-2:
+        t2 = th * th
+        den = t2 / 2 - t2 * t2 / 8 + t2 ** 3 / 144  # th sin th - (1 - cos th)
+        num = th * t2 * (-1.0 / 3 + t2 / 30 - t2 * t2 / 840)  # th cos th - sin th
+        if th < 1e-12:
+            return 0.0, 2.0 / L
+        return num / den, t2 / (L * den)
+    s, c = math.sin(th), math.cos(th)
+    den = th * s - (1 - c)
+    return (th * c - s) / den, th * th / (L * den)
+
+
 @dataclass(frozen=True)
 class Geometry:
     """Two-segment CC geometry (mm): soft lengths L1, L2 and the rigid connector c between the
@@ -137,6 +152,47 @@ class Geometry:
         yr = y2 + (ct - 1.0) * a * sp + st * sp * v3
         return x1 + xr, y1 + yr
 
+    def distal_tip_xy_jac(self, x1: float, y1: float, x2: float, y2: float):
+        """``distal_tip_xy`` and its Jacobian G (2, 4) (d(x, y)/d(x1, y1, x2, y2)), analytic.
+
+        With u = z1/r1, A = cos th1 - 1, B = sin th1, v3 = c + h2(r2) the tip is
+        z1 + z2 + s u, s = A (u . z2) + B v3, so dtip/dz2 = I + u (A u + B h2' z2/r2)^T and
+        dtip/dz1 = I + u ds/dz1^T + s (I - u u^T)/r1, ds/dz1 = (A' (u . z2) + B' v3) u
+        + A (z2 - (u . z2) u)/r1 (' = d/dr through dth/dr, small-angle series below 1e-2 rad;
+        at r1 = 0 the limit (1 + 2 v3/L1) I)."""
+        r1, r2 = math.hypot(x1, y1), math.hypot(x2, y2)
+        th1, _ = _scalar_state(r1, self.L1)
+        th2, h2 = _scalar_state(r2, self.L2)
+        _, dth1 = _dtheta_dh(th1, self.L1)
+        dh2_over_r2 = _dtheta_dh(th2, self.L2)[0] if r2 > 1e-9 else -4.0 / (3.0 * self.L2)
+        if r2 > 1e-9:
+            dh2_over_r2 /= r2
+        v3 = self.c + h2
+        G = np.zeros((2, 4))
+        if r1 < 1e-9:
+            k = 1.0 + 2.0 * v3 / self.L1
+            G[0, 0] = G[1, 1] = k
+            G[0, 2] = G[1, 3] = 1.0
+            return x1 + x2, y1 + y2, G
+        ux, uy = x1 / r1, y1 / r1
+        A, B = math.cos(th1) - 1.0, math.sin(th1)
+        Ad, Bd = -B * dth1, math.cos(th1) * dth1
+        a = ux * x2 + uy * y2
+        sc = A * a + B * v3
+        # d s / d z2 and d s / d z1
+        s2x, s2y = A * ux + B * dh2_over_r2 * x2, A * uy + B * dh2_over_r2 * y2
+        k1 = Ad * a + Bd * v3
+        s1x = k1 * ux + A * (x2 - a * ux) / r1
+        s1y = k1 * uy + A * (y2 - a * uy) / r1
+        q = sc / r1
+        G[0, 0] = 1.0 + ux * s1x + q * (1.0 - ux * ux)
+        G[0, 1] = ux * s1y - q * ux * uy
+        G[1, 0] = uy * s1x - q * ux * uy
+        G[1, 1] = 1.0 + uy * s1y + q * (1.0 - uy * uy)
+        G[0, 2], G[0, 3] = 1.0 + ux * s2x, ux * s2y
+        G[1, 2], G[1, 3] = uy * s2x, 1.0 + uy * s2y
+        return x1 + x2 + sc * ux, y1 + y2 + sc * uy, G
+
     def local_distal(self, p1_rel, p2_rel, o2) -> np.ndarray:
         """Distal tip displacement (..., 3) mm in the proximal tip frame from measured positions
         relative to rest (base frame), o2 = rest offset from proximal to distal tip (3,) mm:
@@ -151,7 +207,7 @@ class Geometry:
 class CCSolution:
     """Z (4,) = (x1, y1, x2, y2) mm; residual (mm) between eq. (5)'s tip and the target; theta,
     phi (2,) rad per segment; success of the optimiser; constraint values (each >= 0 when
-    satisfied, equality ones ~0)."""
+    satisfied, equality ones ~0); method, the solver that produced Z ("newton" | "slsqp")."""
 
     Z: np.ndarray
     residual: float
@@ -159,6 +215,7 @@ class CCSolution:
     phi: np.ndarray
     success: bool
     constraints: dict
+    method: str = "slsqp"
 
 
 class CCRedundantIK:
@@ -177,13 +234,24 @@ class CCRedundantIK:
     reg * sum_i w_i |z_i - z_ref,i|^2 (mm^2) as a tie-break (``reg_weights`` w per segment): by
     default z_ref = 0 and w = (1, 1) (least bending); with ``s_shape`` z_ref puts the proximal
     at radius r(theta_max_1) toward the target and w = (100, 1), so theta_max_1 sets the
-    proximal circle as in the paper's S-shaped trajectories. Solved by SLSQP; with reg = 1e-3
-    the tip residual on reachable targets is ~1 um (S-shape: up to ~20 um near its limits).
+    proximal circle as in the paper's S-shaped trajectories. With reg = 1e-3 the tip residual on
+    reachable targets is ~1 um (S-shape: up to ~20 um near its limits).
+
+    ``method``: "newton" (default) solves the problem without the S-shape by damped Gauss-Newton
+    on the exact gradient (analytic Jacobian of eq. 5) from the warm start, ~10x faster than
+    SLSQP (agents/README.md, Latency); when its optimum is not strictly inside the theta_max
+    circles (an active constraint), it does not converge, or ``s_shape`` is set, SLSQP solves
+    instead. It reaches the stationary point SLSQP stops near (they differ by SLSQP's stopping
+    tolerance, < 1e-3 mm in Z here), with a J never above SLSQP's.
+    "slsqp": always SLSQP (the reference).
     """
 
     def __init__(self, theta_max=(0.35, 0.35), s_shape: bool = False, reg: float = 1e-3,
                  reg_weights=None, geometry: Geometry = Geometry(), margin: float = 1e-6,
-                 max_iter: int = 200):
+                 max_iter: int = 200, method: str = "newton"):
+        if method not in ("newton", "slsqp"):
+            raise ValueError(f"method must be 'newton' or 'slsqp', got {method!r}")
+        self.method = method
         tm = np.broadcast_to(np.asarray(theta_max, float), (2,)).copy()
         if np.any(tm <= 0) or np.any(tm >= THETA_LIMIT):
             raise ValueError(f"theta_max must lie in (0, {THETA_LIMIT}) rad, got {tm}")
@@ -251,6 +319,10 @@ class CCRedundantIK:
         x0 = self.initial_guess(pd) if z0 is None else np.asarray(z0, float).reshape(4)
         g, rm = self.geometry, self.r_max
         w1, w2 = (self.reg * float(w) for w in self.reg_weights)
+        if self.method == "newton" and not self.s_shape:
+            Z = self._newton(pd, x0, ref, np.array([w1, w1, w2, w2]))
+            if Z is not None:
+                return self._solution(Z, pd, True, "newton")
         r0, r1_, r2_, r3_ = (float(v) for v in ref)
 
         def J(Z):
@@ -280,12 +352,59 @@ class CCRedundantIK:
             ]
         res = minimize(J, x0, method="SLSQP", constraints=cons,
                        options={"maxiter": self.max_iter, "ftol": 1e-12})
-        Z = np.asarray(res.x, float)
-        th1, ph1, _ = cc_state(Z[:2], self.geometry.L1)
-        th2, ph2, _ = cc_state(Z[2:], self.geometry.L2)
-        resid = float(np.linalg.norm(self.tip(Z) - pd))
-        return CCSolution(Z, resid, np.array([th1, th2], float), np.array([ph1, ph2], float),
-                          bool(res.success), self.constraint_values(Z, pd))
+        return self._solution(np.asarray(res.x, float), pd, bool(res.success), "slsqp")
+
+    def _solution(self, Z, pd, success: bool, method: str) -> CCSolution:
+        g = self.geometry  # scalar math (``cc_state``'s array path costs ~0.1 ms a call)
+        th = [_scalar_state(math.hypot(Z[2 * i], Z[2 * i + 1]), L)[0]
+              for i, L in enumerate((g.L1, g.L2))]
+        phi = [math.atan2(Z[2 * i + 1], Z[2 * i]) for i in range(2)]
+        x, y = g.distal_tip_xy(*Z)
+        resid = math.hypot(x - pd[0], y - pd[1])
+        return CCSolution(Z, resid, np.array(th, float), np.array(phi, float), success,
+                          self.constraint_values(Z, pd), method)
+
+    def _newton(self, pd, x0, ref, w, tol: float = 1e-10, max_iter: int = 60):
+        """Damped Gauss-Newton on J(Z) (no S-shape) from x0: H = 2 (G^T G + diag w), exact
+        gradient 2 (G^T r + w (Z - ref)) (G: the analytic 2x4 Jacobian of eq. 5's planar tip),
+        so its fixed point is J's stationary point. Returns Z, or None when that minimum is not
+        strictly inside the theta_max circles or the iteration does not converge (SLSQP then)."""
+        tipj, xd, yd = self.geometry.distal_tip_xy_jac, float(pd[0]), float(pd[1])
+        rm2 = self.r_max ** 2
+        W = np.diag(w)
+
+        def ev(Z):
+            x, y, G = tipj(Z[0], Z[1], Z[2], Z[3])
+            d = Z - ref
+            return (x - xd) ** 2 + (y - yd) ** 2 + float(w @ (d * d)), x - xd, y - yd, G
+
+        Z = np.array(x0, float)
+        f, ex, ey, G = ev(Z)
+        for _ in range(max_iter):
+            grad = G[0] * ex + G[1] * ey + w * (Z - ref)
+            dz = np.linalg.solve(G.T @ G + W, -grad)
+            size = np.max(np.abs(dz))
+            if size < tol:
+                break
+            if size < 1e-6:  # quadratic region: J's rounding (~1e-17) no longer resolves
+                Z = Z + dz   # such steps, so take them without the line search
+                f, ex, ey, G = ev(Z)
+                continue
+            t = 1.0
+            while True:
+                Zn = Z + t * dz
+                new = ev(Zn)
+                if new[0] <= f or t < 1e-6:
+                    break
+                t *= 0.5
+            if new[0] > f:
+                return None
+            Z, (f, ex, ey, G) = Zn, new
+        else:
+            return None
+        if Z[0] ** 2 + Z[1] ** 2 >= rm2[0] or Z[2] ** 2 + Z[3] ** 2 >= rm2[1]:
+            return None  # the unconstrained minimum lies outside: a constraint is active
+        return Z
 
     def solve_path(self, targets, z_refs=None, warm: bool = True) -> np.ndarray:
         """Z (T, 4) for targets (T, 2) mm, each solve warm-started from the previous one."""

@@ -22,11 +22,12 @@ from __future__ import annotations
 import numpy as np
 
 from ..common.base import BaseEstimator, seeded
-from ..common.data import make_windows, settle
+from ..common.data import make_windows, settle, state_features
 from .baselines import GeometricIK
 from .cc import CCRedundantIK, Geometry, bend_angle
 from .crosstalk import CrosstalkPredictor
 from .ik import SequenceIK
+from .nets import LSTMNet, NumpyLSTM
 from .segments import DISTAL, PROXIMAL, active_segments, segment_states
 
 
@@ -65,16 +66,21 @@ class _TwoSegmentPipeline(BaseEstimator):
         source = {"proximal": st1.provenance(), "distal": st2.provenance()}
         return st1, st2, s1a, s2a, s1b, s2b, source
 
-    def cc_solver(self) -> CCRedundantIK:
+    def cc_solver(self, method: str = "newton") -> CCRedundantIK:
+        """The eq. (6) optimiser (``CCRedundantIK``; ``method`` "newton" or "slsqp")."""
         self._check_fitted()
         if getattr(self, "_cc", None) is None:
-            self._cc = CCRedundantIK(self.theta_max_, s_shape=self.s_shape, reg=self.reg,
-                                     geometry=Geometry(*self.geometry))
-        return self._cc
+            self._cc = {}
+        if method not in self._cc:
+            self._cc[method] = CCRedundantIK(self.theta_max_, s_shape=self.s_shape,
+                                             reg=self.reg, geometry=Geometry(*self.geometry),
+                                             method=method)
+        return self._cc[method]
 
-    def segment_targets(self, targets, z_refs=None) -> np.ndarray:
+    def segment_targets(self, targets, z_refs=None, method: str = "newton") -> np.ndarray:
         """Z* (T, 4) mm for distal targets (T, 2) mm from rest (eq. 6, warm-started)."""
-        return self.cc_solver().solve_path(np.asarray(targets, float).reshape(-1, 2), z_refs)
+        return self.cc_solver(method).solve_path(np.asarray(targets, float).reshape(-1, 2),
+                                                 z_refs)
 
     def to_rel(self, pos, role: str = DISTAL) -> np.ndarray:
         """Measured positions (..., 3) mm -> planar displacement (..., 2) mm from rest."""
@@ -112,7 +118,7 @@ class RSCC(_TwoSegmentPipeline):
 
     def fit(self, logs, y=None):
         """Fit on a proximal-only and a distal-only log (a list; other logs are ignored)."""
-        self._cc = None
+        self._cc = self._fast = None
         st1, st2, s1a, s2a, s1b, s2b, source = self._single_segment_data(logs)
         base = 0 if self.random_state is None else int(self.random_state)
         common = dict(m=self.m, epochs=self.epochs, val_fraction=self.val_fraction,
@@ -132,20 +138,51 @@ class RSCC(_TwoSegmentPipeline):
         self.provenance_ = self._provenance(source, len(st1) + len(st2))
         return self
 
-    def stream(self, H: int | None = None) -> "RSCCStream":
+    def stream(self, H: int | None = None, backend: str = "numpy") -> "RSCCStream":
         """An online controller: one command per call, keeping the histories (and the
-        optimiser's warm start) between calls; starts with the robot at rest."""
+        optimiser's warm start) between calls; starts with the robot at rest. ``backend``
+        "numpy" (default, the fast path): the four nets through ``NumpyLSTM`` (LSTM models;
+        other archs use torch) and eq. (6) by Newton (``CCRedundantIK`` method "newton");
+        "torch": the reference, torch nets and SLSQP. Both give the same pressures within
+        numerical tolerance (tests/agents/test_rscc.py; agents/README.md "Latency")."""
         self._check_fitted()
-        return RSCCStream(self, self.H if H is None else int(H))
+        if backend not in ("numpy", "torch"):
+            raise ValueError(f"backend must be 'numpy' or 'torch', got {backend!r}")
+        fast = self._numpy_models() if backend == "numpy" else None
+        return RSCCStream(self, self.H if H is None else int(H), fast,
+                          "newton" if backend == "numpy" else "slsqp")
+
+    def _numpy_models(self):
+        """(IK pair [L_1, L_2], crosstalk pair [X_1, X_2]) as ``NumpyLSTM`` s, exported once
+        from the fitted torch nets; None (torch then) unless they are LSTMs of one shape per
+        pair with U inputs and the pipeline's m (``ik_params`` may change either)."""
+        key = tuple(id(getattr(self, k).net_) for k in ("ik1_", "ik2_", "xt1_", "xt2_"))
+        cache = getattr(self, "_fast", None)
+        if cache is not None and cache[0] == key:
+            return cache[1]
+        fast = None
+        pairs = ((self.ik1_, self.ik2_), (self.xt1_, self.xt2_))
+        if (all(isinstance(e.net_, LSTMNet) and e.m == self.m for p in pairs for e in p)
+                and self.ik1_.input == self.ik2_.input == "U"):
+            try:
+                fast = tuple(NumpyLSTM([e.net_ for e in p], [e.x_mean_ for e in p],
+                                       [e.x_std_ for e in p], [e.y_mean_ for e in p],
+                                       [e.y_std_ for e in p]) for p in pairs)
+            except ValueError:
+                fast = None
+        self._fast = (key, fast)
+        return fast
 
     def predict_path(self, targets=None, z=None, H: int | None = None,
-                     return_info: bool = False):
+                     return_info: bool = False, backend: str = "numpy"):
         """Pressures (T, 6) bar for distal targets (T, 2) mm from rest, or for given segment
         targets z (T, 4) mm (skipping the optimiser). ``H`` overrides the iteration count.
         With ``return_info`` also returns {"Z": (T, 4), "targets": (T, H+1, 4) corrected
-        segment targets, "q": (T, H+1, 6), "eta": (T, H+1, 4) predicted offsets}."""
-        st = self.stream(H)
-        Z = self.segment_targets(targets) if z is None else np.asarray(z, float).reshape(-1, 4)
+        segment targets, "q": (T, H+1, 6), "eta": (T, H+1, 4) predicted offsets}.
+        ``backend``: see ``stream``."""
+        st = self.stream(H, backend)
+        Z = (self.segment_targets(targets, method=st.cc_method) if z is None
+             else np.asarray(z, float).reshape(-1, 4))
         recs = [st.command(z=zk) for zk in Z]
         Q = np.array([r["q"][-1] for r in recs]).reshape(len(Z), 6)
         if return_info:
@@ -157,12 +194,14 @@ class RSCC(_TwoSegmentPipeline):
 class RSCCStream:
     """Online RSCC (``RSCC.stream``): ``command(target)`` -> pressures (6,) bar for one distal
     target (2,) mm from rest, or ``command(z=...)`` for segment targets (4,) mm. The returned
-    record holds the corrected targets, pressures and offsets of every iteration h = 0..H."""
+    record holds the corrected targets, pressures and offsets of every iteration h = 0..H.
+    ``fast``: ``RSCC._numpy_models()`` pairs (None: the torch nets); ``cc_method`` of eq. 6."""
 
-    def __init__(self, rscc: RSCC, H: int):
+    def __init__(self, rscc: RSCC, H: int, fast=None, cc_method: str = "newton"):
         if H < 0:
             raise ValueError(f"H must be >= 0, got {H}")
-        self.rscc, self.H = rscc, H
+        self.rscc, self.H, self.fast = rscc, H, fast
+        self.cc_method = cc_method
         self.hist = {"a1": [], "a2": [], "q1": [], "q2": []}
         self.z_prev = None
 
@@ -173,10 +212,12 @@ class RSCCStream:
     def command(self, target=None, z=None) -> dict:
         r = self.rscc
         if z is None:
-            sol = r.cc_solver().solve(target, z0=self.z_prev)
+            sol = r.cc_solver(self.cc_method).solve(target, z0=self.z_prev)
             z = sol.Z
         z = np.asarray(z, float).reshape(4)
         self.z_prev = z
+        if self.fast is not None:
+            return self._command_numpy(z)
         z1, z2 = z[:2], z[2:]
         eta1 = eta2 = np.zeros(2)
         rec = {"Z": z, "targets": [], "q": [], "eta": []}
@@ -193,6 +234,42 @@ class RSCCStream:
             self.hist[key].append(v)
         rec["q_final"] = np.r_[q1, q2]
         return rec
+
+    def _padded(self, keys, n: int, d: int) -> np.ndarray:
+        """The last n entries of the histories ``keys`` (len(keys), n, d), zeros (rest, vented)
+        before the first command."""
+        out = np.zeros((len(keys), n, d))
+        for i, k in enumerate(keys):
+            h = self.hist[k][max(0, len(self.hist[k]) - n):] if n else []
+            if h:
+                out[i, n - len(h):] = h
+        return out
+
+    def _command_numpy(self, z) -> dict:
+        """The loop of ``command`` on ``NumpyLSTM`` pairs: the windows' history steps (eqs. 2,
+        3, 7) are fixed within a command, so they run once and each of the H+1 iterations only
+        re-runs the newest step of the IK pair (L_1, L_2) and the crosstalk pair (X_1, X_2)."""
+        r = self.rscc
+        ik, xt = self.fast
+        m, p_max = r.m, np.array([r.ik1_.p_max, r.ik2_.p_max])[:, None]
+        X = state_features(self._padded(("a1", "a2"), m + 1, 2))  # (2, m+1, 4): X_{k-m-1..k-1}
+        st_ik = ik.prefix(np.concatenate([X[:, :-1], np.diff(X, axis=1)], axis=-1))
+        st_xt = xt.prefix(self._padded(("q2", "q1"), m, 3))
+        x_prev = X[:, -1]
+        zz = z.reshape(2, 2)
+        eta = np.zeros((2, 2))
+        targets, qs, etas = [], [], []
+        for _ in range(self.H + 1):
+            a = zz - eta  # eq. (8); h = 0: eta = 0
+            u = np.concatenate([x_prev, state_features(a) - x_prev], axis=1)
+            q = np.minimum(np.maximum(ik.last(u, st_ik), 0.0), p_max)  # (2, 3) bar: q_1, q_2
+            eta = xt.last(q[::-1], st_xt)  # X_1(q_2) -> eta_1, X_2(q_1) -> eta_2
+            targets.append(a.reshape(4))
+            qs.append(q.reshape(6))
+            etas.append(eta.reshape(4))
+        for key, v in (("a1", a[0]), ("a2", a[1]), ("q1", q[0]), ("q2", q[1])):
+            self.hist[key].append(v)
+        return {"Z": z, "targets": targets, "q": qs, "eta": etas, "q_final": qs[-1]}
 
 
 class CCGeometric(_TwoSegmentPipeline):

@@ -65,129 +65,6 @@ def _write_all(fd: int, data: bytes) -> None:
         view = view[n:]
 
 
-class Recorder:
-    """Append-only canonical log at ``path`` (``.csv`` is added if missing).
-
-    ``nu``: number of commands; ``roles``: tracked points in column order; ``meta``: extra sidecar
-    fields (env, source, base_sensor, ...). Refuses to overwrite an existing log unless
-    ``overwrite``. Use as a context manager or call :meth:`close`.
-    """
-
-    def __init__(self, path: str | Path, nu: int, roles: Sequence[str], meta: dict | None = None, *,
-                 overwrite: bool = False) -> None:
-        path = Path(path)
-        if path.suffix != ".csv":
-            path = path.with_suffix(".csv")
-        if nu < 1 or not roles or len(set(roles)) != len(roles):
-            raise RecordError(f"{path}: need at least one command and distinct roles, got nu={nu}, roles={list(roles)}")
-        self.path = path
-        self.sidecar = path.with_suffix(".json")
-        self.nu = int(nu)
-        self.roles = list(roles)
-        self.rows = 0
-        self._t_first: float | None = None
-        self._t_last = -math.inf
-        self._resets: list[float] = []
-        self._pending_reset = False
-        self._fd: int | None = None
-        header = ["t_s"] + [f"u{i + 1}" for i in range(self.nu)] + [f"{r}_{a}_mm" for r in self.roles for a in "xyz"]
-        self.columns = header
-        self.meta = {
-            "format": FORMAT,
-            "units": {"t_s": "s", "u": "bar", "positions": "mm"},
-            "roles": self.roles,
-            **{k: v for k, v in (meta or {}).items() if k not in ("format", "units", "roles")},
-            "recorder": {"started_utc": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
-                         "complete": False},
-        }
-        try:
-            path.parent.mkdir(parents=True, exist_ok=True)
-            flags = os.O_WRONLY | os.O_CREAT | os.O_APPEND | (os.O_TRUNC if overwrite else os.O_EXCL)
-            fd = os.open(path, flags, 0o644)
-        except FileExistsError:
-            raise RecordError(f"{path} exists already; choose another log path (recordings are never overwritten)") from None
-        except OSError as exc:
-            raise RecordError(f"cannot create log {path}: {exc.strerror or exc}") from None
-        self._fd = fd
-        try:
-            _write_json_atomic(self.sidecar, self.meta)
-            _write_all(fd, (",".join(header) + "\n").encode("ascii"))
-            os.fsync(fd)
-            _fsync_dir(path.parent)
-        except BaseException:
-            self._close_fd()
-            raise
-
-    @property
-    def closed(self) -> bool:
-        return self._fd is None
-
-    def mark_reset(self) -> None:
-        """Note that the robot was reset before the next sample (kept in the sidecar on close)."""
-        self._pending_reset = True
-
-    def append(self, t_s: float, u: Sequence[float], positions_mm: Any) -> float:
-        """Write one sample and fsync it; returns the row's ``t_s`` (s since the first sample).
-
-        ``t_s``: the sample time on any monotonic clock (s); ``u``: the nu commands in force (bar);
-        ``positions_mm``: (n_roles, 3) in role order, or {role: (3,)}. Non-finite values raise
-        RecordError and write nothing (a log with NaN could not be loaded).
-        """
-        if self._fd is None:
-            raise RecordError(f"{self.path}: the recorder is closed")
-        if isinstance(positions_mm, dict):
-            try:
-                pos = np.array([positions_mm[r] for r in self.roles], dtype=float)
-            except KeyError as exc:
-                raise RecordError(f"{self.path}: sample lacks role {exc.args[0]!r}") from None
-        else:
-            pos = np.asarray(positions_mm, dtype=float)
-        u = np.asarray(u, dtype=float).reshape(-1)
-        if u.shape != (self.nu,) or pos.shape != (len(self.roles), 3):
-            raise RecordError(f"{self.path}: sample shapes u {u.shape}, positions {pos.shape}; expected "
-                              f"({self.nu},) and ({len(self.roles)}, 3)")
-        if not (math.isfinite(t_s) and np.all(np.isfinite(u)) and np.all(np.isfinite(pos))):
-            raise RecordError(f"{self.path}: refusing a sample with NaN or inf (t={t_s}, u={u}, positions={pos.tolist()})")
-        if self._t_first is None:
-            self._t_first = float(t_s)
-        rel = round(float(t_s) - self._t_first, 6)
-        if rel <= self._t_last:  # the log's times must increase at its 1 us resolution
-            rel = round(self._t_last + 1e-6, 6)
-        if self._pending_reset:
-            self._resets.append(rel)
-            self._pending_reset = False
-        line = ",".join(f"{v:.6f}" for v in (rel, *u, *pos.ravel())) + "\n"
-        _write_all(self._fd, line.encode("ascii"))
-        os.fsync(self._fd)
-        self._t_last = rel
-        self.rows += 1
-        return rel
-
-    def close(self, **meta: Any) -> None:
-        """Close the CSV and rewrite the sidecar with ``complete: true``, rows, reset times and ``meta``."""
-        if self._fd is None:
-            return
-        self._close_fd()
-        self.meta.update(meta)
-        self.meta["recorder"] = {**self.meta["recorder"], "complete": True, "rows": self.rows,
-                                 "resets_t_s": self._resets,
-                                 "closed_utc": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")}
-        _write_json_atomic(self.sidecar, self.meta)
-
-    def _close_fd(self) -> None:
-        if self._fd is not None:
-            try:
-                os.close(self._fd)
-            finally:
-                self._fd = None
-
-    def __enter__(self) -> "Recorder":
-        return self
-
-    def __exit__(self, exc_type, exc, tb) -> None:
-        self.close()
-
-
 class TableRecorder:
     """Append-only CSV with a fixed header (first column ``t_s``, s) and a JSON sidecar.
 
@@ -262,8 +139,9 @@ class TableRecorder:
         if self._fd is None:
             return
         self.close_fd()
+        extra = meta.pop("_recorder_extra", {})
         self.meta.update(meta)
-        self.meta["recorder"] = {**self.meta["recorder"], "complete": True, "rows": self.rows,
+        self.meta["recorder"] = {**self.meta["recorder"], "complete": True, "rows": self.rows, **extra,
                                  "closed_utc": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")}
         _write_json_atomic(self.sidecar, self.meta)
 
@@ -279,3 +157,62 @@ class TableRecorder:
 
     def __exit__(self, *exc) -> None:
         self.close()
+
+
+class Recorder(TableRecorder):
+    """Append-only canonical log at ``path`` (``.csv`` is added if missing).
+
+    ``nu``: number of commands; ``roles``: tracked points in column order; ``meta``: extra sidecar
+    fields (env, source, base_sensor, ...). Refuses to overwrite an existing log unless
+    ``overwrite``. Use as a context manager or call :meth:`close`.
+    """
+
+    def __init__(self, path: str | Path, nu: int, roles: Sequence[str], meta: dict | None = None, *,
+                 overwrite: bool = False) -> None:
+        if nu < 1 or not roles or len(set(roles)) != len(roles):
+            raise RecordError(f"{Path(path).with_suffix('.csv')}: need at least one command and distinct roles, "
+                              f"got nu={nu}, roles={list(roles)}")
+        self.nu = int(nu)
+        self.roles = list(roles)
+        self._resets: list[float] = []
+        self._pending_reset = False
+        header = ["t_s"] + [f"u{i + 1}" for i in range(self.nu)] + [f"{r}_{a}_mm" for r in self.roles for a in "xyz"]
+        meta = {"units": {"t_s": "s", "u": "bar", "positions": "mm"}, "roles": self.roles,
+                **{k: v for k, v in (meta or {}).items() if k not in ("format", "units", "roles")}}
+        super().__init__(path, header, meta, overwrite=overwrite)
+
+    def mark_reset(self) -> None:
+        """Note that the robot was reset before the next sample (kept in the sidecar on close)."""
+        self._pending_reset = True
+
+    def append(self, t_s: float, u: Sequence[float], positions_mm: Any) -> float:
+        """Write one sample and fsync it; returns the row's ``t_s`` (s since the first sample).
+
+        ``t_s``: the sample time on any monotonic clock (s); ``u``: the nu commands in force (bar);
+        ``positions_mm``: (n_roles, 3) in role order, or {role: (3,)}. Non-finite values raise
+        RecordError and write nothing (a log with NaN could not be loaded).
+        """
+        if self._fd is None:
+            raise RecordError(f"{self.path}: the recorder is closed")
+        if isinstance(positions_mm, dict):
+            try:
+                pos = np.array([positions_mm[r] for r in self.roles], dtype=float)
+            except KeyError as exc:
+                raise RecordError(f"{self.path}: sample lacks role {exc.args[0]!r}") from None
+        else:
+            pos = np.asarray(positions_mm, dtype=float)
+        u = np.asarray(u, dtype=float).reshape(-1)
+        if u.shape != (self.nu,) or pos.shape != (len(self.roles), 3):
+            raise RecordError(f"{self.path}: sample shapes u {u.shape}, positions {pos.shape}; expected "
+                              f"({self.nu},) and ({len(self.roles)}, 3)")
+        if not (math.isfinite(t_s) and np.all(np.isfinite(u)) and np.all(np.isfinite(pos))):
+            raise RecordError(f"{self.path}: refusing a sample with NaN or inf (t={t_s}, u={u}, positions={pos.tolist()})")
+        rel = super().append(t_s, np.r_[u, pos.ravel()])
+        if self._pending_reset:
+            self._resets.append(rel)
+            self._pending_reset = False
+        return rel
+
+    def close(self, **meta: Any) -> None:
+        """Close the CSV and rewrite the sidecar with ``complete: true``, rows, reset times and ``meta``."""
+        super().close(**meta, _recorder_extra={"resets_t_s": self._resets})

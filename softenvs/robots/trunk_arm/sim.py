@@ -2,8 +2,10 @@
 strip read-out and an optional time-stepped (``dynamics``) measurement.
 
 Signal path: commanded pressures (kPa) -> effects on the pressures (none are registered for
-this robot yet) -> actuator tendons of the MJCF -> static equilibrium (chord Newton of
-``softenvs.sim.statics`` on qfrc_passive + qfrc_actuator - qfrc_bias = 0; hinges and slides) or
+this robot yet) -> actuator tendons of the MJCF -> static equilibrium (``softenvs.sim.statics``:
+chord Newton on qfrc_passive + qfrc_actuator - qfrc_bias = 0, hinges and slides, re-linearised
+and backtracked where the standing arm's gravity makes the chord diverge, load continuation from
+the last equilibrium as a last resort) or
 time-stepped physics -> motion-capture frames {S_i} (framepos/framequat sites, base frame) and
 strip lengths (spatial tendons) -> strip resistance (nominal linear law, or
 ``sensor_nonlinearity``) -> divider voltage (V).

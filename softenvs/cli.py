@@ -86,6 +86,8 @@ def _effects_arg(s: str | None) -> list[str]:
 def cmd_synth(a):
     if getattr(a, "loads", None) is not None:
         raise UsageError(f"{a.env}: --loads is for PaulSegment-v0 (extra segments hung)")
+    if getattr(a, "approach", None) is not None:
+        raise UsageError(f"{a.env}: --approach is for ScissorDTPM-v0 (backlash protocol)")
     from .envs.base import parse_effects
     from .logs import save_korn_raw
     from .replay import synth
@@ -403,6 +405,10 @@ def generic_synth(a, ad):
             raise UsageError(f"--loads must be counts like 0,1,2, got {a.loads!r}") from None
         if not kw["loads"] or any(v not in (0, 1, 2) for v in kw["loads"]):
             raise UsageError(f"--loads must be extra-segment counts among 0, 1, 2, got {a.loads!r}")
+    if getattr(a, "approach", None) is not None:  # expose joint play: reach each target from either side
+        if ad.env_id != "ScissorDTPM-v0":
+            raise UsageError(f"{a.env}: --approach is for ScissorDTPM-v0 (backlash protocol)")
+        kw["approach"] = a.approach
     log = _run_with_spinner("synthesising", ad.synth, a.commands, a.seed, names or None, **kw)
     out = log.save(a.out)
     print(f"wrote {out} ({len(log)} samples, {a.commands} commands, effects: "
@@ -557,6 +563,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--loads", default=None,
                    help="PaulSegment-v0: repeat the points under these loads (extra segments, "
                         "e.g. 0,1,2), recorded in the log")
+    p.add_argument("--approach", choices=["direct", "bidirectional"], default=None,
+                   help="ScissorDTPM-v0: 'bidirectional' precedes every target by a pre-position "
+                        "50 us to a random side per servo, so joint play shows (default: direct)")
     p.add_argument("--out", required=True)
     p.set_defaults(fn=cmd_synth)
     p = sub.add_parser("replay", help="run a log's commands through the simulator")

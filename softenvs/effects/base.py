@@ -44,6 +44,10 @@ class Param:
     doc: str
     fit_start: Any = None  # starting value for fitting; default when None
     fit: bool = True  # False: configuration, not fitted (e.g. a bit depth)
+    #: a threshold (e.g. a stick/slip friction): the model switches where a replayed quantity
+    #: crosses it, so a log's cost is piecewise constant in it; a fit searches it between the
+    #: values the effect reports (``Effect.switch_values``) instead of taking gradient steps
+    switch: bool = False
 
     def array(self, value, shape=None) -> np.ndarray:
         a = np.array(value, dtype=float)
@@ -119,6 +123,11 @@ class Effect:
         pass
 
     def state(self) -> dict:
+        return {}
+
+    def switch_values(self) -> dict[str, np.ndarray]:
+        """{switch parameter: the values (its unit) it was compared with since reset}: the only
+        places a replay's outcome can change as the parameter moves."""
         return {}
 
     def to_dict(self) -> dict:

@@ -27,7 +27,20 @@ through the whole log, in order).
 Parameters. The adapter's nominal parameters (always fitted) and every effect parameter with
 ``Param.fit`` True (from its ``fit_start``); configuration parameters (``fit=False``) keep their
 value unless the adapter gives a grid for them (``adapter.grids``): then every combination of
-grid values is fitted and the lowest training cost wins. Confidence intervals (95 %) come from
+grid values is fitted and the lowest training cost wins. A parameter declared ``Param.switch``
+(a threshold, e.g. a stick/slip friction) makes the replay switch where a simulated quantity
+crosses it, so the cost is piecewise constant in it and a finite-difference gradient is zero:
+it is searched, not stepped. The adapter replays the log (``adapter.switch_values``) and the
+effect reports the values the threshold was compared with (``Effect.switch_values``); the only
+distinct outcomes lie between consecutive sorted values, so one trial per interval (its
+midpoint, plus one below the smallest and one above the largest, within the bounds; values
+within 1e-3 of the bound range of each other count as one) is scored
+with the other parameters held, the lowest training cost wins (on a run of equal costs, the
+middle trial), least squares
+fits the rest, and the search is repeated at the fitted point (at most twice more) until the
+choice holds. Such a parameter is reported with ``bracket``, the interval of the compared values
+around it in which the cost does not change (no ci95), and flagged when it lies below every or
+above every compared value (only a bound). Confidence intervals (95 %) come from
 ``mujoco.sysid.calculate_intervals`` on the Jacobian at the optimum; a parameter at a bound or
 with an infinite interval is flagged as not identified by this log.
 
@@ -135,6 +148,16 @@ class LoopAdapter(abc.ABC):
 
     def noise_floor_source(self, log) -> str:
         return "adapter estimate"
+
+    def switch_values(self, nominal_values: dict, effects: list[Effect], log) -> dict:
+        """{(effect name, param): values} the effects' switch parameters were compared with in
+        a replay of ``log`` (Effect.switch_values). Here: one ``simulate`` on the instances
+        given; an adapter whose replay runs copies of them (or caches) overrides this."""
+        for e in effects:
+            e.reset(np.random.default_rng(0))
+        self.simulate(nominal_values, effects, log)
+        return {(e.name, pn): np.asarray(v, float).ravel() for e in effects
+                for pn, v in e.switch_values().items()}
 
     # model files, replay and compare (softenvs.loop.model); a robot without them gets a
     # one-line ValueError from the CLI
@@ -257,11 +280,18 @@ class _Problem:
                          for p in adapter.nominal}
         self.n_evals = 0
         self.layout = [("nominal", p.name, None, p.lo, p.hi, p.unit) for p in adapter.nominal]
+        self.switch = {}  # (effect, param) -> (lo, hi, start): searched, not in the layout
         for name in self.effects_start:
             cls = adapter.effect_class(name)
             proto = adapter.make_effect(name, {})
             for p in cls.params:
                 if not p.fit or p.name in self.fixed.get(name, {}):
+                    continue
+                if p.switch:
+                    if proto.values[p.name].ndim:
+                        raise ValueError(f"{name}.{p.name}: a switch parameter must be scalar")
+                    self.switch[(name, p.name)] = (
+                        p.lo, p.hi, float(self.effect_values(name, {})[p.name]))
                     continue
                 size = proto.values[p.name].size
                 nd = proto.values[p.name].ndim
@@ -330,6 +360,48 @@ class _Problem:
         return weighted_residual(err, self.a.groups)
 
 
+def _switch_trials(values, lo: float, hi: float, resolution: float = 1e-3):
+    """One trial value per interval between the sorted compared values inside (lo, hi), and its
+    interval: [(value, (left, right))]. Values closer than resolution * (hi - lo) to the first
+    of their run are one cluster (intervals narrower than that are not tried)."""
+    v = np.asarray(values, float).ravel()
+    v = np.sort(v[np.isfinite(v)])
+    v = v[(v > lo) & (v < hi)]
+    tol = resolution * (hi - lo)
+    runs = []  # [first, last] of each cluster
+    for x in v:
+        if runs and x - runs[-1][0] <= tol:
+            runs[-1][1] = x
+        else:
+            runs.append([x, x])
+    left = [lo] + [r[1] for r in runs]
+    right = [r[0] for r in runs] + [hi]
+    return [(0.5 * (a + b), (float(a), float(b))) for a, b in zip(left, right)]
+
+
+def _search_switch(prob, x, gc):
+    """Coordinate search of every switch parameter at x (module docstring). Returns the new
+    choice and {key: {"bracket": [l, r], "trials": n, "lo": lo, "hi": hi}}."""
+    gc, info = dict(gc), {}
+    for key, (lo, hi, _) in prob.switch.items():
+        nominal, effects = prob.build(x, gc)
+        vals = prob.a.switch_values(nominal, effects, prob.log).get(key, np.zeros(0))
+        trials = _switch_trials(vals, lo, hi)
+        costs = np.array([float(np.sum(prob.residual(x, {**gc, key: t}) ** 2))
+                          for t, _ in trials])
+        i = int(np.argmin(costs))
+        tie = costs <= costs[i] * (1 + 1e-9) + 1e-15
+        a = b = i  # the contiguous run of equal cost around the choice
+        while a > 0 and tie[a - 1]:
+            a -= 1
+        while b < len(trials) - 1 and tie[b + 1]:
+            b += 1
+        gc[key] = float(trials[(a + b) // 2][0])  # the middle of the equal-cost run
+        info[key] = {"bracket": [trials[a][1][0], trials[b][1][1]], "trials": len(trials),
+                     "lo": lo, "hi": hi}
+    return gc, info
+
+
 def calibrate(log, adapter, effects: dict | None = None, train_fraction: float = 0.8,
               start_nominal: dict | None = None, fixed: dict | None = None,
               max_nfev: int = 50) -> CalibResult:
@@ -346,24 +418,39 @@ def calibrate(log, adapter, effects: dict | None = None, train_fraction: float =
     lo = np.array([l[3] for l in prob.layout])
     hi = np.array([l[4] for l in prob.layout])
     keys = prob.grid_keys()
+
+    def fit(xs, gc):
+        if len(xs):
+            return least_squares(prob.residual, xs, bounds=(lo, hi), args=(gc,),
+                                 x_scale=(hi - lo) / 10, diff_step=1e-4, max_nfev=int(max_nfev),
+                                 xtol=1e-6, ftol=1e-6, method="trf")
+        r0 = prob.residual(xs, gc)
+        return OptimizeResult(x=xs, fun=r0, jac=np.zeros((len(r0), 0)), cost=0.5 * r0 @ r0)
+
     best = None
     for combo in itertools.product(*[adapter.grids[k] for k in keys]):
         gc = dict(zip(keys, combo))
-        if len(x0):
-            scale = (hi - lo) / 10
-            res = least_squares(prob.residual, x0, bounds=(lo, hi), args=(gc,), x_scale=scale,
-                                diff_step=1e-4, max_nfev=int(max_nfev), xtol=1e-6, ftol=1e-6,
-                                method="trf")
-        else:
-            r0 = prob.residual(x0, gc)
-            res = OptimizeResult(x=x0, fun=r0, jac=np.zeros((len(r0), 0)), cost=0.5 * r0 @ r0)
+        sw = {}
+        if prob.switch:
+            gc.update({k: v[2] for k, v in prob.switch.items()})
+            gc, sw = _search_switch(prob, x0, gc)
+        res = fit(x0, gc)
+        for _ in range(2 if prob.switch else 0):  # search again at the fitted point
+            gc2, sw2 = _search_switch(prob, res.x, gc)
+            if gc2 == gc:
+                sw = sw2
+                break
+            res2 = fit(res.x, gc2)
+            if res2.cost >= res.cost - 1e-12:
+                break
+            res, gc, sw = res2, gc2, sw2
         if best is None or res.cost < best[0].cost - 1e-12:
-            best = (res, gc)
-    res, gc = best
-    return _result(prob, res, gc, lo, hi)
+            best = (res, gc, sw)
+    res, gc, sw = best
+    return _result(prob, res, gc, lo, hi, sw)
 
 
-def _result(prob, res, grid_choice, lo, hi) -> CalibResult:
+def _result(prob, res, grid_choice, lo, hi, switch_info=None) -> CalibResult:
     a = prob.a
     nominal, effects = prob.build(res.x, grid_choice)
     pred = np.asarray(a.simulate(nominal, effects, prob.log), float)
@@ -388,8 +475,21 @@ def _result(prob, res, grid_choice, lo, hi) -> CalibResult:
             flags.append(f"{key}: " + ("at a bound" if at_bound else "no sensitivity in this log"))
     for (owner, pn), v in grid_choice.items():
         unit = next(p.unit for p in a.effect_class(owner).params if p.name == pn)
-        params[f"{owner}.{pn}"] = {"value": float(v), "unit": unit, "ci95": None,
-                                   "identified": True, "grid": list(a.grids[(owner, pn)])}
+        key = f"{owner}.{pn}"
+        s = (switch_info or {}).get((owner, pn))
+        if s is None:
+            params[key] = {"value": float(v), "unit": unit, "ci95": None,
+                           "identified": True, "grid": list(a.grids[(owner, pn)])}
+            continue
+        l, r = s["bracket"]
+        ident = l > s["lo"] and r < s["hi"]
+        params[key] = {"value": float(v), "unit": unit, "ci95": None, "identified": ident,
+                       "bracket": [l, r], "trials": s["trials"]}
+        if not ident:
+            flags.append(f"{key}: " + (
+                "no sensitivity in this log" if l <= s["lo"] and r >= s["hi"] else
+                "above every compared value (a lower bound only)" if r >= s["hi"] else
+                "below every compared value (an upper bound only)"))
     prim = next(g for g in a.groups if g.name == a.primary)
     return CalibResult(
         env=a.env_id, nominal=nominal, effects=effects, params=params, flags=flags,

@@ -3,7 +3,8 @@
 Logs: synth.synth (seed 002 protocol: uniform PWM pairs in [1100, 1700] us, six load blocks
 0-300 g, a 2 s hold and one sample per command). 30 commands for the fast checks, 12 (two per
 load block, the protocol's minimum; the last 2 held out) for the hidden-effect diagnoses, where
-every candidate is fitted (5 fits of up to 50 steps, ~25-50 s per diagnosis on 2 cores). Scores are in units of the rig's
+every candidate is fitted (5 fits of up to 50 steps, ~25-50 s per diagnosis on 2 cores; clearance
+with approach="bidirectional", 24 rows, ~60 s). Scores are in units of the rig's
 stated noise (motion capture 0.1 mm per axis, a 12-bit encoder count's uniform RMS 0.0254 deg,
 gravity sensor 0.5 g).
 """
@@ -123,17 +124,6 @@ def _check_diagnosis(doc, effect):
             or top["heldout_score"] <= 1.5 * doc["baseline"]["noise_floor_score"]), top
 
 
-CLEARANCE_XFAIL = (
-    "clearance alone is a horn offset in this protocol: without payload every block is at 0 g, "
-    "the links rest on their loaded face, and the nominal servo offsets absorb it (-1.14, -1.16 "
-    "deg ~ -play/2 = -1.15 deg); the baseline is already at the noise floor (held-out score "
-    "0.417 vs floor 0.577) and fitting clearance gains nothing (-0.0 %). With "
-    "approach='bidirectional' the play is visible (baseline 42.1 noise units) but the fit does "
-    "not identify it: the stick/slip threshold friction_Nm is piecewise constant in the cost "
-    "(zero finite-difference gradient), from friction 1 N m everything slips (0 %), from 3 N m "
-    "play stops at 0.009 rad (truth 0.04; -19 %), and a friction grid 1.5/2/3/4 N m picks 3")
-
-
 def test_bidirectional_approach_shows_the_play_where_friction_holds_the_link():
     """The backlash protocol: each target reached from a pre-position 50 us to a random side.
     With clearance the deployed targets (light joint torque) rest on the face the approach
@@ -155,9 +145,39 @@ def test_bidirectional_approach_shows_the_play_where_friction_holds_the_link():
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("effect", [
-    pytest.param("clearance", marks=pytest.mark.xfail(strict=True, reason=CLEARANCE_XFAIL)),
-    "compliance", "payload", "quantization"])
+@pytest.mark.parametrize("effect", ["clearance", "compliance", "payload", "quantization"])
 def test_single_hidden_effect_ranks_first_and_cuts_error(effect):
-    doc, _ = generic.diagnose(synth(12, 1, [effect]), A)
+    """clearance is logged with the backlash protocol (approach="bidirectional"): in the direct
+    protocol at 0 g the links rest on their loaded face and the play is a horn offset the nominal
+    offsets absorb (baseline already at the noise floor). Its friction_Nm is a switch parameter
+    (the cost is piecewise constant in it), searched between the hold torques: the fit must move
+    it from its 1 N m start to within 0.5 N m of the truth (2.5) and recover the play (0.04 rad).
+    The bracket is in the fitted replay's hold torques, which shift with the play state, so it
+    need not contain the truth exactly."""
+    approach = "bidirectional" if effect == "clearance" else "direct"
+    doc, extras = generic.diagnose(synth(12, 1, [effect], approach=approach), A)
     _check_diagnosis(doc, effect)
+    if effect == "clearance":
+        p = extras["fits"]["clearance"].params
+        assert abs(p["clearance.play_rad"]["value"] - 0.04) < 0.004, p
+        f = p["clearance.friction_Nm"]  # start 1 N m; hold torques span ~1.7-4 N m
+        assert f["identified"] and f["bracket"][0] <= f["value"] <= f["bracket"][1], f
+        assert abs(f["value"] - 2.5) < 0.5, f
+
+
+def test_synth_cli_approach_writes_the_backlash_protocol(tmp_path, capsys):
+    from softenvs.cli import main
+
+    direct, both = tmp_path / "d.csv", tmp_path / "b.csv"
+    for out, extra in ((direct, []), (both, ["--approach", "bidirectional"])):
+        assert main(["synth", "--env", ENV, "--commands", "6", "--seed", "2", "--effects", "clearance",
+                     "--out", str(out), *extra]) == 0
+    d, b = A.load_log(direct), A.load_log(both)
+    assert len(b) == 2 * len(d)  # a pre-position row before every target
+    np.testing.assert_array_equal(b.u[1::2], d.u)  # the same targets, in order
+    assert np.all(np.abs(b.u[0::2] - b.u[1::2]) == 50)  # pre-positioned 50 us to either side
+    capsys.readouterr()
+    assert main(["synth", "--env", "PaulSegment-v0", "--commands", "2", "--approach", "bidirectional",
+                 "--out", str(tmp_path / "p.csv")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--approach is for ScissorDTPM-v0" in err[0]

@@ -127,13 +127,14 @@ class DtpmAdapter(LoopAdapter):
         return self.robot
 
     # ------------------------------------------------------------------ mechanics
-    def _mechanics(self, vals: dict, effects, log) -> np.ndarray:
-        """Noise-free (N, 5): platform X, Y (mm, no frame offset), encoders (deg), load (g)."""
+    def _mechanics(self, vals: dict, effects, log, collect: list | None = None) -> np.ndarray:
+        """Noise-free (N, 5): platform X, Y (mm, no frame offset), encoders (deg), load (g).
+        collect: a list that receives every effect instance the replay ran (uncached)."""
         digest = hashlib.blake2b(np.ascontiguousarray(log.u, float).tobytes(),
                                  digest_size=16).hexdigest()
         key = (digest, tuple(float(vals[k]) for k in MECH),
                tuple((e.name, repr(e.to_dict())) for e in effects))
-        if key in self._cache:
+        if key in self._cache and collect is None:
             self._cache.move_to_end(key)
             return self._cache[key]
         robot = self.robot
@@ -155,6 +156,8 @@ class DtpmAdapter(LoopAdapter):
                         params["mass_kg"] = float(e["mass_kg"]) * LOADS_KG[b] / LOADS_KG[-1]
                     effs.append(type(e)(robot, **params))
                 sim = OffsetScissorSim(robot, effs, horn_offset_rad=off)  # home, offset
+                if collect is not None:
+                    collect.extend(effs)
             for i in idx:
                 sim.command(log.u[i])
                 sim.advance(2.0)  # the protocol's hold (no dtpm effect evolves in time)
@@ -176,6 +179,18 @@ class DtpmAdapter(LoopAdapter):
         out[:, 0] += vals["platform_dx_mm"]
         out[:, 1] += vals["platform_dy_mm"]
         return out
+
+    def switch_values(self, nominal_values: dict, effects, log) -> dict:
+        """{(effect, param): values} from a replay of the log's blocks (each block runs its own
+        effect instances)."""
+        vals = {p.name: float(nominal_values.get(p.name, p.start)) for p in self.nominal}
+        ran: list = []
+        self._mechanics(vals, list(effects), log, collect=ran)
+        out: dict = {}
+        for e in ran:
+            for pn, v in e.switch_values().items():
+                out.setdefault((e.name, pn), []).append(np.asarray(v, float).ravel())
+        return {k: np.concatenate(v) for k, v in out.items()}
 
     def fitted_robot(self, nominal_values: dict) -> dspec.RobotSpec:
         return self.robot  # the nominal parameters are offsets, not spec values

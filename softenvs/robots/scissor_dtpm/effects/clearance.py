@@ -17,11 +17,14 @@ loaded face and the play adds a sag of (n l0 / 2) cos(theta) play/2 per servo al
 dynamic mode MuJoCo's joint limits and frictionloss do the same natively and the state is read
 back from the play hinge. Default play 0.04 rad (2.3 deg: gear backlash plus the joints' radial
 clearances reflected to the servo), friction 2.5 N m (the load torque per servo is about
-1.7 N m deployed and 4 N m folded without payload: memory where deployed and light). Residual signature: jumps when the direction
-of motion reverses, with a dead zone. Identification: on the loaded face the play is a horn
-offset; only the direction memory tells it apart (synth approach="bidirectional" shows it), and
-which rows stick depends on ``friction_Nm`` as a threshold, so a log's cost is piecewise
-constant in it (a gradient fit keeps its start; a start off the true bracket leaves play small).
+1.7 N m deployed and 4 N m folded without payload: memory where deployed and light). Residual
+signature: jumps when the direction of motion reverses, with a dead zone. Identification: on
+the loaded face the play is a horn offset; only the direction memory tells it apart (synth
+approach="bidirectional" shows it), and which rows stick depends on ``friction_Nm`` as a
+threshold, so a log's cost is piecewise constant in it: it is a switch parameter
+(``Param.switch``), searched by the loop between the torques the play held in a replay
+(``switch_values``: |hold| of every slip check, N m) before least squares fits the play; the log
+only brackets it between two such torques.
 """
 
 from __future__ import annotations
@@ -38,7 +41,7 @@ class Clearance(Effect):
     params = (
         Param("play_rad", "rad", 0.04, 1e-4, 0.2, "dead-zone width at each servo", fit_start=0.01),
         Param("friction_Nm", "N m", 2.5, 0.0, 20.0, "dry friction the play must overcome",
-              fit_start=1.0),
+              fit_start=1.0, switch=True),
     )
 
     def edit_model(self, opts, robot):
@@ -48,6 +51,7 @@ class Clearance(Effect):
     def reset(self, rng):
         self.delta = np.zeros(2)
         self.horn = None
+        self._held: list[np.ndarray] = []  # |torque| the play held at each slip check (N m)
 
     def candidate(self, horn_new: np.ndarray) -> np.ndarray:
         """Play angles after the horns move to horn_new (rad), before the friction check."""
@@ -60,6 +64,7 @@ class Clearance(Effect):
         """Where the torque the play must hold (N m, from the static solve) beats the friction,
         the link slides onto the face the load pushes it toward (the load acts as -hold)."""
         half = 0.5 * float(self["play_rad"])
+        self._held.append(np.abs(np.asarray(hold, float)))
         out = delta.copy()
         slide = np.abs(hold) > float(self["friction_Nm"])
         out[slide] = -np.sign(hold[slide]) * half
@@ -71,3 +76,7 @@ class Clearance(Effect):
 
     def state(self):
         return {"play_rad": self.delta.tolist()}
+
+    def switch_values(self):
+        """friction_Nm is compared with |hold| of every slip check (N m, both servos)."""
+        return {"friction_Nm": np.concatenate(self._held) if self._held else np.zeros(0)}

@@ -7,6 +7,11 @@ PaulSegment-v0; full: all six), on its quasi-static reaching task with one comma
 - PPO and SAC (Stable-Baselines3) are trained for N env steps, i.e. N commands to the robot;
 - an FNN inverse model is trained on a log of N random commands, each from rest (the same N
   interactions, agents/rl/ik.py);
+- the seed's own learned-IK pipeline where it has one (``ik.SEED_PIPELINES``: seed 000's
+  SequenceIK LSTM on the pneumatic arms, seed 001's ReferenceGenerator on PAUL, seed 002's
+  GRU+Conv1D inverse kinematics on the DTPM, seed 004's polynomial feedforward on FiberSPA;
+  seed 003 learns proprioception, not IK, so TrunkArm-v0 has none), trained on the same N
+  commands from rest (seed 004's fit needs single-chamber sweeps: its own N such commands);
 - all are evaluated on the same fixed seeded reachable targets (the env's own goal sampler,
   seeds disjoint from training) on the noise-free env, one command per target, with two
   references: the mid-range command and a random command.
@@ -40,15 +45,24 @@ ALL_ENVS = ("SoftPneumatic2Seg-v0", "SoftPneumatic1Seg-v0", "PaulSegment-v0", "F
             "TrunkArm-v0", "ScissorDTPM-v0")
 
 
+# why an env has no seed learned-IK row
+NO_SEED_PIPELINE = {"TrunkArm-v0": "seed 003 learns proprioception (sensors -> configuration), "
+                                   "not IK"}
+
+
 @dataclass
 class RLConfig:
     """Sizes of a run. n_steps: the budget N (commands) of every method; n_targets: evaluation
-    goals (reset seeds target_seed ...); fnn_epochs: full-batch epochs of the inverse FNN."""
+    goals (reset seeds target_seed ...); fnn_epochs: full-batch epochs of the inverse FNN;
+    seed_epochs: epochs of the gradient-trained seed nets (seed 000's LSTM, seed 002's GRU);
+    seed_pipelines: add the seeds' own IK rows."""
 
     envs: tuple = ALL_ENVS
     n_steps: int = 2000
     n_targets: int = 100
     fnn_epochs: int = 2000
+    seed_epochs: int = 100
+    seed_pipelines: bool = True
     seed: int = 0
     target_seed: int = 50_000
     algos: tuple = ("ppo", "sac")
@@ -58,7 +72,7 @@ class RLConfig:
     @classmethod
     def quick_cfg(cls, seed: int = 0, **kw) -> "RLConfig":
         return cls(**{**dict(envs=QUICK_ENVS, n_steps=500, n_targets=30, fnn_epochs=1000,
-                             seed=seed, quick=True), **kw})
+                             seed_epochs=40, seed=seed, quick=True), **kw})
 
 
 def _row(method, setting, metric, ours):
@@ -74,7 +88,7 @@ def run(cfg: RLConfig | None = None, verbose: bool = False, note=None) -> list[d
     """The benchmark's rows (module docstring)."""
     import torch
 
-    from .ik import InverseFNN, collect
+    from .ik import SEED_PIPELINES, InverseFNN, Seed004Feedforward, collect
     from .tasks import make_targets
     from .train import evaluate, train
 
@@ -96,9 +110,23 @@ def run(cfg: RLConfig | None = None, verbose: bool = False, note=None) -> list[d
                                  verbose=int(verbose))
                 results[algo.upper()] = (evaluate(model, env_id, targets), time.time() - t0)
             t0 = time.time()
-            X, A = collect(env_id, cfg.n_steps, cfg.seed)
+            X, A, R = collect(env_id, cfg.n_steps, cfg.seed, raw=True)
+            t_collect = time.time() - t0
             ik = InverseFNN(epochs=cfg.fnn_epochs, random_state=cfg.seed).fit(X, A)
             results["FNN IK"] = (evaluate(ik, env_id, targets), time.time() - t0)
+            cls = SEED_PIPELINES.get(env_id) if cfg.seed_pipelines else None
+            if cls is not None:
+                t0 = time.time()
+                pipe = cls(env_id, epochs=cfg.seed_epochs, random_state=cfg.seed)
+                if isinstance(pipe, Seed004Feedforward):  # its own single-chamber sweeps
+                    _, A_s, R_s = collect(env_id, cfg.n_steps, cfg.seed, raw=True,
+                                          commands=pipe.commands(cfg.n_steps, cfg.seed))
+                    t_s = 0.0
+                else:  # the FNN's N commands and measurements
+                    A_s, R_s, t_s = A, R, t_collect
+                pipe.fit(R_s, A_s)
+                results[pipe.name] = (evaluate(pipe, env_id, targets),
+                                      time.time() - t0 + t_s)
             nu = A.shape[1]
             results["mid-range command"] = (
                 evaluate(lambda obs: np.zeros(nu, np.float32), env_id, targets), None)
@@ -126,7 +154,9 @@ def table(rows: list[dict]) -> str:
     val = {(r["setting"], r["method"], r["metric"].split("_err_")[0]): r for r in rows}
     lines = ["| env, budget | method | mean error | median error | success rate | train s |",
              "|---|---|---|---|---|---|"]
-    for s, m in keys:
+    from .ik import SEED_PIPELINES
+
+    for i, (s, m) in enumerate(keys):
         mean, med = val[(s, m, "mean")], val[(s, m, "median")]
         unit = mean["metric"].split("_err_")[1]
         tr = val.get((s, m, "train_s"))
@@ -134,6 +164,10 @@ def table(rows: list[dict]) -> str:
         lines.append(f"| {s} | {m} | {mean['ours']:.3f} {unit} | {med['ours']:.3f} {unit} | "
                      f"{val[(s, m, 'success_rate')]['ours']:.2f} | "
                      f"{tr} |")
+        env_id = s.split(" N=")[0]
+        last = i + 1 == len(keys) or keys[i + 1][0] != s
+        if last and env_id in SEED_PIPELINES and SEED_PIPELINES[env_id] is None:
+            lines.append(f"| {s} | no seed IK pipeline: {NO_SEED_PIPELINE[env_id]} | | | | |")
     return "\n".join(lines)
 
 

@@ -100,7 +100,6 @@ class RLTask(gym.Wrapper):
         d = len(self.mu)
         self.observation_space = gym.spaces.Box(-np.inf, np.inf, (2 * d,), np.float32)
         self._raw = None
-        self.solver_resets = 0  # retries with a fresh static solver (see _retry)
 
     def _obs(self, raw: np.ndarray) -> np.ndarray:
         self._raw = np.asarray(raw, dtype=float)
@@ -109,34 +108,13 @@ class RLTask(gym.Wrapper):
         return np.concatenate([(ach - self.mu) / self.sd,
                                (raw[a:b] - self.mu) / self.sd]).astype(np.float32)
 
-    def _retry(self, fn, *args, **kwargs):
-        """fn(*args, **kwargs), once more with a fresh static solver if the first fails.
-
-        Workaround: TrunkArm-v0's static solve (softenvs.sim.statics) can fail to converge when
-        the command jumps far from the pose its chord Jacobian was built at (back to rest after
-        an extreme command, or the reverse). A fresh solver (what a new env has) linearises at
-        the current pose; the retry continues the same seeded streams, and TimeLimit counts the
-        step once (it counts after a step returns); a retried step re-sends its command, so
-        time-dependent effects (creep, drift, delay) see ``settle_time`` twice, while without
-        them the result is that of one step. ``solver_resets`` counts the retries."""
-        try:
-            return fn(*args, **kwargs)
-        except RuntimeError:
-            sim = self.env.unwrapped.sim
-            solver = getattr(sim, "solver", None)
-            if solver is None:
-                raise
-            sim.solver = type(solver)(sim.model, sim.data)
-            self.solver_resets += 1
-            return fn(*args, **kwargs)
-
     def reset(self, **kwargs):
-        raw, info = self._retry(self.env.reset, **kwargs)
+        raw, info = self.env.reset(**kwargs)
         info["task_error"] = -float(info[self.task.error_key])
         return self._obs(raw), info
 
     def step(self, action):
-        raw, r, term, trunc, info = self._retry(self.env.step, action)
+        raw, r, term, trunc, info = self.env.step(action)
         info["task_error"] = -float(info[self.task.error_key])
         return self._obs(raw), float(r) / self.d0, term, trunc, info
 

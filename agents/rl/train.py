@@ -108,7 +108,6 @@ def train(env_id: str, algo: str = "ppo", total_timesteps: int = 1000, seed: int
                      "goal_sd": list(sd), "d0": d0, "unit": "m or rad (SI)"},
             "versions": _versions(), "date": _dt.datetime.now(_dt.timezone.utc).isoformat(),
             "wall_s": round(wall, 2), "policy": path.name,
-            "solver_resets": _rltask(env).solver_resets,
             "tensorboard": tb_dir}
     (logdir / f"{name}.json").write_text(json.dumps(prov, indent=2, default=str))
     env.close()
@@ -142,7 +141,7 @@ def evaluate(policy, env_id: str, targets: np.ndarray, episode_steps: int = 1,
     callable obs -> action (both in the RLTask's normalised units). Each target: reset (robot
     vented, seed ``seed + k``), the goal set to the target, ``episode_steps`` commands; the
     error after the last one. Returns {"errors" (n,) in "unit" (mm or deg), "mean", "median",
-    "success_rate" (the env's own ``is_success``), "unit", "solver_resets" (tasks.RLTask)}."""
+    "success_rate" (the env's own ``is_success``), "unit"}."""
     import torch
 
     torch.set_num_threads(1)
@@ -168,9 +167,8 @@ def evaluate(policy, env_id: str, targets: np.ndarray, episode_steps: int = 1,
             obs, _, _, _, info = env.step(a)
         errs.append(info["task_error"])
         succ.append(bool(info["is_success"]))
-    resets = inner.solver_resets
     env.close()
     scale = 1e3 if task.unit == "mm" else 180.0 / np.pi
     e = np.array(errs) * scale
     return {"errors": e, "mean": float(e.mean()), "median": float(np.median(e)),
-            "success_rate": float(np.mean(succ)), "unit": task.unit, "solver_resets": resets}
+            "success_rate": float(np.mean(succ)), "unit": task.unit}

@@ -87,13 +87,32 @@ def test_bench_rows_schema(tmp_path):
     assert all(r["paper"] is None and isinstance(r["ours"], float) and math.isfinite(r["ours"])
                for r in rows)
     got = {(r["method"], r["metric"]) for r in rows}
-    for m in ("PPO", "SAC", "FNN IK", "mid-range command", "random command"):
+    for m in ("PPO", "SAC", "FNN IK", "seed 004 CharacterisationFit feedforward",
+              "mid-range command", "random command"):
         for metric in ("mean_err_deg", "median_err_deg", "success_rate"):
             assert (m, metric) in got
+    assert ("seed 004 CharacterisationFit feedforward", "train_s") in got
     assert all(0.0 <= r["ours"] <= 1.0 for r in rows if r["metric"] == "success_rate")
     assert {r["setting"] for r in rows} == {"FiberSPA-v0 N=64"}
     assert "| FiberSPA-v0 N=64 | PPO |" in table(rows)
     assert len(list(tmp_path.glob("*.zip"))) == 2
+
+
+def test_seed_pipelines_cover_every_env_and_rescale_commands():
+    """Every env has its seed's IK pipeline or a stated reason why not (TrunkArm-v0: seed 003
+    learns proprioception); a pipeline's command units map onto [-1, 1] and back."""
+    from softenvs.registration import ENVS
+
+    from agents.rl.bench import NO_SEED_PIPELINE
+    from agents.rl.ik import SEED_PIPELINES, Seed001ReferenceGenerator
+
+    assert set(SEED_PIPELINES) == set(ENVS)
+    assert {e for e, c in SEED_PIPELINES.items() if c is None} == set(NO_SEED_PIPELINE)
+    p = Seed001ReferenceGenerator("PaulSegment-v0")
+    ms = np.array([0.0, 500.0, 1000.0])  # inflation times, ms
+    assert np.allclose(p.to_action(ms), [0.0, 0.5, 1.0])
+    assert np.allclose(p.to_env(p.to_action(ms)), ms)
+    assert np.allclose(p.to_action([2000.0, -3000.0, 0.0]), [1.0, -1.0, 0.0])  # clipped
 
 
 def test_bench_cli_rejects_bad_input(capsys):
@@ -108,9 +127,8 @@ def test_bench_cli_rejects_bad_input(capsys):
 
 
 def test_trunk_returns_to_rest_after_an_extreme_command():
-    """TrunkArm-v0's static solve can fail going back to rest from this command (its chord
-    Jacobian is the bent pose's); RLTask retries with a fresh solver, so the reset gives the
-    rest pose and goal of a fresh env."""
+    """Going back to rest from this command (the static solver's chord Jacobian is the bent
+    pose's, so it re-linearises) the reset gives the rest pose and goal of a fresh env."""
     kpa = np.array([0, 120, 120, 0, 0, 120, 120, 120, 0, 120, 120, 120], dtype=float)
     env = make_env("TrunkArm-v0", noise=False)
     env.reset(seed=5)
@@ -143,4 +161,11 @@ def test_agents_bench_rl_quick_cli(tmp_path):
         ref = rows[("mid-range command", s, "mean_err_mm")]
         for m in ("PPO", "SAC", "FNN IK"):
             assert rows[(m, s, "mean_err_mm")] < ref, (m, s)
+    # the seeds' own IK pipelines on the same 500 commands (measured 0.36 mm vs 2.38 mm and
+    # 0.76 mm vs 22.6 mm): well ahead of the mid-range command
+    for m, env_id in (("seed 000 SequenceIK (LSTM, U, m=1)", "SoftPneumatic1Seg-v0"),
+                      ("seed 001 ReferenceGenerator", "PaulSegment-v0")):
+        s = f"{env_id} N=500"
+        assert rows[(m, s, "mean_err_mm")] < 0.5 * rows[("mid-range command", s, "mean_err_mm")]
+        assert rows[(m, s, "success_rate")] > rows[("mid-range command", s, "success_rate")]
     assert len(list(tmp_path.glob("softenvs-rl-*/*.zip"))) == 4

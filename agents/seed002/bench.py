@@ -11,7 +11,9 @@ On the simulated rig (``rig.EFFECTS``: compliance, clearance, quantization, payl
    repetitions with fresh sensor noise), the analytic one also after its best constant offset;
    repeatability = the std over repetitions of the mean x / y position; the GRU without the load
    feature as an ablation.
-3. Fig. 13: T1 under actual loads {0, 150, 300} g with the load input varied 0-300 g.
+3. Fig. 13: T1 under actual loads {0, 150, 300} g with the load input varied 0-300 g, and why
+   the ratio differs here (``wrong_load_diagnostics``; the same study for a GRU trained on
+   uniform data, which covers T1; README "Wrong-load study").
 4. Fig. 7(f): 0 g, two-input GRU (X, Y) -> angles, 20 manipulability samples vs 20 and 25
    uniform ones (and 100 uniform), acc % on 40 uniform test samples, mean over ``n_seeds`` data
    seeds; and the coverage of the low-manipulability quarter of the PWM square (``rig
@@ -93,6 +95,64 @@ def training_set(seed: int, n_per_load: int = 20):
     return log, keep
 
 
+def wrong_load_rows(ik, method: str, tg, cfg: Config002, paper: bool) -> list[dict]:
+    """Fig. 13 rows for inverse model ``ik``: T1 RMSE (mm) under each actual load with each
+    load input (g), and per actual load the 300 g-error RMSE and its ratio to the correct one."""
+    rows = []
+    for actual in cfg.wrong_actual:
+        res = {}
+        for inp in cfg.wrong_inputs:
+            res[inp] = rmse_mm(track(ik.predict_pwm(tg, inp), actual, seed=cfg.seed + 2000), tg)
+            rows.append(_row(method, f"T1 actual {actual} g, input {inp} g", "rmse_mm",
+                             res[inp]))
+        far = max(cfg.wrong_inputs, key=lambda i: abs(i - actual))
+        if abs(far - actual) == 300:
+            rows.append(_row(method, f"T1 actual {actual} g, input {far} g", "rmse_mm "
+                             "(300 g input error)", res[far], PAPER_WRONG_300 if paper else None))
+            rows.append(_row(method, f"T1 actual {actual} g", "rmse ratio wrong(300 g)/"
+                             "correct", res[far] / res[actual],
+                             PAPER_WRONG_RATIO if paper else None))
+    return rows
+
+
+def t1_region(xy_mm) -> np.ndarray:
+    """Mask of points (n, 2) mm inside T1's bounding box grown by 100 mm (the workspace the
+    wrong-load study tracks in)."""
+    xy = np.asarray(xy_mm, float)
+    return (xy[:, 0] > -103) & (xy[:, 0] < 497) & (xy[:, 1] > 1000) & (xy[:, 1] < 1400)
+
+
+def wrong_load_diagnostics(ik, tg, log, keep, seed: int, phys: bool = True) -> dict:
+    """Why the wrong-load ratio is what it is (noise-free tracks): the platform shift 0 -> 300 g
+    for the same (eq. 4) PWMs along ``tg`` (the error a load-aware model must make with a 300 g
+    wrong input), the GRU's PWM change when its load input goes 0 -> 300 g (us) and the
+    platform motion it causes under one actual load (mm), and how many training samples lie in
+    T1's region (``phys=False``: without the model-independent shift rows).
+    Returns {key: (method, setting, metric, value)}."""
+    U0, U3 = ik.predict_pwm(tg, 0.0), ik.predict_pwm(tg, 300.0)
+    d_net = track(U3, 0.0, seed=seed, noise=False) - track(U0, 0.0, seed=seed, noise=False)
+    xy = ik.arrays_from_log(log)[0][keep, :2]
+    rms = lambda d: float(np.sqrt(np.nanmean(np.sum(d ** 2, axis=1))))  # noqa: E731
+    out = {}
+    if phys:
+        U = analytic_pwm(tg)
+        d = track(U, 300.0, seed=seed, noise=False) - track(U, 0.0, seed=seed, noise=False)
+        out["phys"] = ("simulator", "T1, same PWMs, 0 g vs 300 g", "platform shift rms_mm",
+                       rms(d))
+        out["phys_y"] = ("simulator", "T1, same PWMs, 0 g vs 300 g",
+                         "platform shift mean_y_mm", float(np.nanmean(d[:, 1])))
+    return out | {
+        "pwm": ("GRU+Conv1D", "T1, load input 0 vs 300 g", "pwm change rms_us",
+                float(np.sqrt(np.mean((U3 - U0) ** 2)))),
+        "net": ("GRU+Conv1D", "T1, load input 0 vs 300 g, actual 0 g",
+                "platform shift rms_mm", rms(d_net)),
+        "net_y": ("GRU+Conv1D", "T1, load input 0 vs 300 g, actual 0 g",
+                  "platform shift mean_y_mm", float(np.nanmean(d_net[:, 1]))),
+        "cover": ("dataset", f"{int(keep.sum())} training samples", "in T1 region (count)",
+                  float(t1_region(xy).sum())),
+    }
+
+
 def run(quick: bool = False, seed: int = 0, verbose: bool = False, note=print,
         cfg: Config002 | None = None) -> list[dict]:
     """The benchmark rows ({method, setting, metric, ours, paper}); ``cfg`` overrides the
@@ -167,20 +227,20 @@ def run(quick: bool = False, seed: int = 0, verbose: bool = False, note=print,
                              rmse_mm(runs["noload"][0], tg)))
     note(f"seed002: trajectories in {time.time() - t0:.0f} s")
 
-    # ---- Fig. 13: wrong load input
+    # ---- Fig. 13: wrong load input (+ why: diagnostics, and a GRU on uniform data)
     tg = trajectory("T1", cfg.n_points)
-    for actual in cfg.wrong_actual:
-        res = {}
-        for inp in cfg.wrong_inputs:
-            res[inp] = rmse_mm(track(gru.predict_pwm(tg, inp), actual, seed=cfg.seed + 2000), tg)
-            rows.append(_row("GRU+Conv1D", f"T1 actual {actual} g, input {inp} g", "rmse_mm",
-                             res[inp]))
-        far = max(cfg.wrong_inputs, key=lambda i: abs(i - actual))
-        if abs(far - actual) == 300:
-            rows.append(_row("GRU+Conv1D", f"T1 actual {actual} g, input {far} g", "rmse_mm "
-                             "(300 g input error)", res[far], PAPER_WRONG_300))
-            rows.append(_row("GRU+Conv1D", f"T1 actual {actual} g", "rmse ratio wrong(300 g)/"
-                             "correct", res[far] / res[actual], PAPER_WRONG_RATIO))
+    rows += wrong_load_rows(gru, "GRU+Conv1D", tg, cfg, paper=True)
+    for v in wrong_load_diagnostics(gru, tg, log, keep, cfg.seed + 2100).values():
+        rows.append(_row(*v[:3], v[3]))
+    ulog = robust_synth(6 * cfg.n_per_load, cfg.seed + 400, effects=EFFECTS, sampling="uniform")
+    uni = LearnedKinematics(arch="gru", epochs=cfg.epochs, random_state=cfg.seed)
+    Xu, yu = uni.arrays_from_log(ulog)
+    ukeep = np.abs(Xu[:, 2] - 150.0) > 20.0
+    uni.fit(Xu[ukeep], yu[ukeep])
+    label = "GRU+Conv1D, uniform training data"
+    rows += wrong_load_rows(uni, label, tg, cfg, paper=False)
+    for v in wrong_load_diagnostics(uni, tg, ulog, ukeep, cfg.seed + 2100, phys=False).values():
+        rows.append(_row(label if v[0] != "dataset" else "dataset, uniform", *v[1:3], v[3]))
     note(f"seed002: wrong-load study in {time.time() - t0:.0f} s")
 
     # ---- Fig. 7(f): dataset distribution at 0 g

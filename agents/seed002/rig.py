@@ -14,6 +14,7 @@ from __future__ import annotations
 import numpy as np
 
 from softenvs.envs.base import parse_effects
+from softenvs.robots.scissor_dtpm import effects as _effects  # noqa: F401  (registers "dtpm")
 from softenvs.robots.scissor_dtpm import kinematics as K
 from softenvs.robots.scissor_dtpm import spec as dspec
 from softenvs.robots.scissor_dtpm.sim import ScissorSim

@@ -138,7 +138,7 @@ def test_quick_bench_json_schema(tmp_path, monkeypatch):
     from agents import bench
     from agents.seed002 import bench as b2
 
-    tiny = b2.Config002(epochs=5, n_seeds=1, reps=2, n_points=6, wrong_actual=(0,),
+    tiny = b2.Config002(epochs=5, n_seeds=1, reps=2, n_points=3, wrong_actual=(0,),
                         wrong_inputs=(0, 300), dist_seeds=1, n_per_load=3, n_test=6,
                         n_test0=6, dist_cases=(("manipulability", 6), ("uniform", 6)))
     monkeypatch.setattr(b2.Config002, "quick", classmethod(lambda cls, seed=0: tiny))
@@ -154,3 +154,30 @@ def test_quick_bench_json_schema(tmp_path, monkeypatch):
     papers = {(r["method"], r["setting"], r["metric"]): r["paper"] for r in doc["rows"]}
     assert papers[("Analytic eq. (4)", "T1 @ 250 g", "rmse_mm")] == 55.71
     assert papers[("GRU+Conv1D (learned)", "T2 @ 0 g", "rmse_mm")] == 11.46
+    ours = {(r["method"], r["setting"], r["metric"]): r["ours"] for r in doc["rows"]}
+    sag = ours[("simulator", "T1, same PWMs, 0 g vs 300 g", "platform shift mean_y_mm")]
+    assert -40.0 < sag < -10.0                     # the wrong-load study's physical scale
+    assert ("GRU+Conv1D, uniform training data", "T1 actual 0 g",
+            "rmse ratio wrong(300 g)/correct") in ours
+
+
+
+def test_track_registers_effects_and_applies_the_actual_load(monkeypatch):
+    """A fresh ``agents.seed002`` (no synth imported, no "dtpm" effects registered) can run the
+    rig, and ``track`` puts the actual load on the platform: the same T1 PWMs sag by tens of
+    mm (-Y) at 300 g (the error a load-aware model must make with a 300 g wrong input)."""
+    import importlib
+    import sys
+
+    from softenvs.effects.base import KIND_REGISTRY
+
+    monkeypatch.delitem(KIND_REGISTRY, "dtpm", raising=False)
+    for name in list(sys.modules):
+        if name.startswith(("agents.seed002", "softenvs.robots.scissor_dtpm")):
+            monkeypatch.delitem(sys.modules, name)
+    fresh = importlib.import_module("agents.seed002")
+    U = fresh.analytic_pwm(trajectory("T1", 4))
+    d = fresh.track(U, 300.0, seed=3, noise=False) - fresh.track(U, 0.0, seed=3, noise=False)
+    dx, dy = d.mean(0)
+    assert -40.0 < dy < -10.0, (dx, dy)   # compliance sag under 300 g
+    assert abs(dx) < abs(dy)

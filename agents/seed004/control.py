@@ -10,21 +10,35 @@ seed's unknown inertia M is folded into the gains, so the gains are in bar/deg, 
 bar s/deg). Each gain is scheduled by eq. (20) on the adaptive parameter k_i(q_i) = df_i/dq_i
 (eq. 17) between its values tuned at the chamber's two equilibrium points q_min (smallest k_i)
 and q_max (largest k_i): K(q) = K^min + (k(q) - k(q_min)) / (k(q_max) - k(q_min))
-(K^max - K^min), clipped to [K^min, K^max]. Eq. (20) as printed weighs K^min by
-(k - k_min) and K^max by (k_max - k), which gives K^min at q_max, the opposite of the seed's
-text and Figure 11 ("a higher gain at bent configuration", K^max = 5.4 > K^min = 2.6);
+(K^max - K^min), clipped to [K^min, K^max], and held at K^min for q_i below q_min and at
+K^max above q_max: the seed interpolates between its two points (20 and 92 deg for chamber 1),
+and with Table 2's S-shaped curve k_i is largest near straight (a_1 = 0.0169 bar/deg, twice its
+value at 92 deg), where the seed's text wants the low gain ("lower in the straight
+configuration"); scheduling on k_i there gave the high gain (quick square, default gains:
+theta/phi MAE 2.74/3.62 deg against 1.98/2.08 deg held, measured). Eq. (20) as printed weighs
+K^min by (k - k_min) and K^max by (k_max - k), which gives K^min at q_max, the opposite of the
+seed's text and Figure 11 ("a higher gain at bent configuration", K^max = 5.4 > K^min = 2.6);
 ``eq20_as_printed=True`` uses the printed weights.
 
 Tuning: the seed tuned the gains at its two points by hand on the hardware. Here the gains at a
 point are loop gains times the local stiffness, K^x = lam * k_i(q_x) (lam_p (1), lam_i (1/s),
 lam_d (s)): on the quasi-static plant dq/du = 1 / k_i the closed loop then has the same
 dimensionless gain everywhere, which is what scheduling on k_i aims at. The defaults (lam_p
-0.1, lam_i 6 /s, lam_d 0) come from a small grid (lam_p 0..0.3, lam_i 2..6) on a tuning path
-that is not the benchmark's square (a circle at theta 30 +- 5 deg, 15 s, FiberSPA-v0 with the
-seed's effects, 20 Hz); larger gains (lam_p 0.5-0.8, lam_i 8-10) limit-cycle against the
-regulator's 8-bit steps and the chamber hysteresis, and lam_d = 0.01 s made that loop
-unstable. Anti-windup: the integral does not grow while the command is saturated in the
-error's direction; the derivative acts on the measurement (no kick on reference steps).
+0, lam_i 14 /s, lam_d 0) come from a small grid (lam_p 0..0.4, lam_i 1..20) on a tuning path
+that is not the benchmark's square (a circle: phi once round in 15 s, theta 30 +- 5 deg with a
+5 s period, FiberSPA-v0 with the seed's effects and Table 2's stiffening, 20 Hz), minimising
+theta + phi MAE: 1.40/2.42 deg there (lam_i 10: 1.39/2.84, lam_i 20: 1.88/2.23; a P gain
+lam_p 0.1 at lam_i 14: 2.08/2.58, the P term limit-cycling against the regulator's 8-bit steps,
+0.0078 bar, ~5 deg on the soft part of the S near 20 deg, and the chamber hysteresis);
+lam_d = 0.01 s made the loop unstable on the former plant.
+Integral: eq. (19) leaves open where the scheduled K_i acts; here the integral state is
+int K_i(q) e dt (bar), the bumpless form of gain scheduling (Astrom and Wittenmark, cited by
+the seed). K_i(q) int e dt multiplies the whole integrated error by the current gain, so with k_i
+rising in q the command grows as the module bends, a positive feedback that chattered (mean
+|du| 8 mbar per step against 0.7 mbar for fixed gains, stiffening alone, measured) and made the
+schedule worse than fixed gains. Anti-windup: the integral does not grow while the command is
+saturated in the error's direction; the derivative acts on the measurement (no kick on
+reference steps).
 """
 
 from __future__ import annotations
@@ -74,7 +88,7 @@ class AdaptivePID:
     u_min, u_max: command range (bar); dt: control period (s).
     """
 
-    def __init__(self, fit: CharacterisationFit, lam_p: float = 0.1, lam_i: float = 6.0,
+    def __init__(self, fit: CharacterisationFit, lam_p: float = 0.0, lam_i: float = 14.0,
                  lam_d: float = 0.0, q_points=None, adaptive: bool = True,
                  feedforward: bool = True, feedback: bool = True, eq20_as_printed: bool = False,
                  u_min: float = 0.0, u_max: float = 0.4, dt: float = 0.05):
@@ -114,6 +128,11 @@ class AdaptivePID:
         k = self.fit.stiffness(q)
         span = np.where(np.abs(kmax - kmin) > 1e-15, kmax - kmin, 1.0)
         w = np.clip((k - kmin) / span, 0.0, 1.0)  # 0 at q_min, 1 at q_max
+        # eq. (20) interpolates between its two points: outside [q_min, q_max] the nearer
+        # point's gain holds (Table 2's k is largest near straight, where the seed wants the
+        # low gain)
+        qmin_, qmax_ = self.q_points[:, 0], self.q_points[:, 1]
+        w = np.where(q <= qmin_, 0.0, np.where(q >= qmax_, 1.0, w))
         if self.eq20_as_printed:
             return w * Kmin + (1 - w) * Kmax
         return (1 - w) * Kmin + w * Kmax
@@ -134,13 +153,15 @@ class AdaptivePID:
             K = self.gains(q)
             dq = np.zeros(3) if self._q_prev is None else (q - self._q_prev) / self.dt
             self._q_prev = q
-            trial = self.integral + e * self.dt
-            u_try = u_ff + K[0] * e + K[1] * trial - K[2] * dq
+            # the integral term accumulates K_i(q) e dt (bar), so a change of the scheduled
+            # gain does not rescale what was integrated before (module docstring)
+            trial = self.integral + K[1] * e * self.dt
+            u_try = u_ff + K[0] * e + trial - K[2] * dq
             # conditional integration (anti-windup)
             sat_hi, sat_lo = u_try > self.u_max, u_try < self.u_min
             grow = ~((sat_hi & (e > 0)) | (sat_lo & (e < 0)))
             self.integral = np.where(grow, trial, self.integral)
-            u = u_ff + K[0] * e + K[1] * self.integral - K[2] * dq
+            u = u_ff + K[0] * e + self.integral - K[2] * dq
             self.last = {"e": e, "K": K, "q": q, "q_ref": q_ref}
         return np.clip(u, self.u_min, self.u_max)
 

@@ -37,7 +37,7 @@ def test_fit_recovers_known_polynomial():
     Q = rng.uniform(0, 90, (200, 3))
     coef = np.array([[1e-11, -2e-9, 1e-7, 2e-6, 1e-4, 4e-3, 0.05]] * 3) * [[1], [1.2], [0.8]]
     U = np.stack([np.polyval(coef[i], Q[:, i]) for i in range(3)], -1)
-    f = CharacterisationFit().fit(Q, U)
+    f = CharacterisationFit(intercept=True).fit(Q, U)
     np.testing.assert_allclose(f.predict(Q), U, atol=1e-9)
     assert np.all(f.residual_std_ < 1e-9)
     g = CharacterisationFit(intercept=False, offset_bar=0.05).fit(Q, U)
@@ -51,7 +51,7 @@ def test_stiffness_is_the_derivative(fit):
     num = (fit.predict(q + h) - fit.predict(q - h)) / (2 * h)
     np.testing.assert_allclose(fit.stiffness(q), num, rtol=1e-5)
     qp = fit.extreme_stiffness_angles()
-    assert np.all(qp[:, 0] < qp[:, 1])  # the simulated module stiffens as it bends
+    assert np.all(qp[:, 0] < qp[:, 1])  # softest before stiffest, as the seed's 20 / 92 deg
 
 
 def test_save_load_and_bad_input(tmp_path, fit, log):
@@ -81,7 +81,12 @@ def test_eq20_scheduling(fit):
     qmin, qmax = c.q_points[:, 0], c.q_points[:, 1]
     np.testing.assert_allclose(c.gains(qmin), c.K_points[..., 0], rtol=1e-9)
     np.testing.assert_allclose(c.gains(qmax), c.K_points[..., 1], rtol=1e-9)
-    assert np.all(c.K_points[0, :, 1] > c.K_points[0, :, 0])  # higher gain when bent
+    assert np.all(c.K_points[1, :, 1] > c.K_points[1, :, 0])  # higher gain when bent
+    # near straight Table 2's k is largest, yet eq. (20) interpolates between its two points:
+    # the straight module gets the low gain (seed: "lower in the straight configuration")
+    near = np.full(3, 2.0)
+    assert np.all(fit.stiffness(near) > c.k_points[:, 1])
+    np.testing.assert_allclose(c.gains(near), c.K_points[..., 0], rtol=1e-9)
     printed = AdaptivePID(fit, eq20_as_printed=True)
     np.testing.assert_allclose(printed.gains(qmax), c.K_points[..., 0], rtol=1e-9)
     fixed = AdaptivePID(fit, adaptive=False)
@@ -107,3 +112,13 @@ def test_pid_converges_on_step(fit):
     assert err_pid[0] < 1.0 and err_pid[1] < 3.0, err_pid
     assert err_pid[0] < 0.5 * err_ff[0], (err_pid, err_ff)
     assert np.all(pid["u"] >= 0.0) and np.all(pid["u"] <= 0.4)
+
+
+def test_feedforward_tracks_square(fit):
+    """Table 2's convention (a_0 = 0 above the preload) keeps the S-shaped curve's steep start:
+    one lap of the 35 deg square with the feedforward alone stays within 7.5 / 13.5 deg (theta /
+    phi MAE; measured 5.4 / 11.2, against 11.2 / 16.3 with a fitted a_0)."""
+    env = FiberSPAEnv(step_mode="dynamic", effects=EFFECTS, control_period=0.05)
+    res = track(env, AdaptivePID(fit, feedback=False), square_trajectory(600, 35.0, 1),
+                settle_steps=60)
+    assert res["theta_mae"] < 7.5 and res["phi_mae"] < 13.5, (res["theta_mae"], res["phi_mae"])

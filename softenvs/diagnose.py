@@ -225,7 +225,9 @@ def diagnose(log: Log, env: str, robot, model_effects: dict | None = None,
     if progress:
         progress(1, len(cands) + 1, "fitting each candidate effect")
     if processes > 1 and len(jobs) > 1:
-        ctx = mp.get_context("fork")
+        # forkserver, not fork: a caller's threads (torch, Ray, a GUI) may hold locks at fork time,
+        # and a forked worker would wait on them forever
+        ctx = mp.get_context("forkserver")
         with ctx.Pool(processes) as pool:
             collect(pool.imap_unordered(_fit_candidate, jobs))
     else:

@@ -547,7 +547,9 @@ def diagnose(log, adapter, model_effects: dict | None = None, start_nominal: dic
     jobs = [(log, adapter, base.nominal, model_effects, n, train_fraction, max_nfev)
             for n in cands]
     if processes > 1 and len(jobs) > 1:
-        with mp.get_context("fork").Pool(min(int(processes), len(jobs))) as pool:
+        # forkserver, not fork: a caller's threads (torch, Ray, a GUI) may hold locks at fork time,
+        # and a forked worker would wait on them forever
+        with mp.get_context("forkserver").Pool(min(int(processes), len(jobs))) as pool:
             fits = dict(pool.map(_fit_candidate, jobs))
     else:
         fits = dict(map(_fit_candidate, jobs))

@@ -3,6 +3,7 @@ a tiny Ray Tune sweep and the Ray dataset tasks on one shared local Ray session,
 argument errors."""
 
 import json
+import os
 import subprocess
 import sys
 
@@ -19,6 +20,26 @@ from agents.sweeps.grid import (SweepSettings, load_prepared, param_space, run_s
 # and 3 unscored lead-in holds per test trajectory (> the tiny grid's m <= 2)
 TINY = dict(n_commands=60, traj_len=10, lead_in=3, epochs_lstm=3, epochs_transformer=2,
             label="test")
+
+
+# Ray leaves threads and signal handlers in the process that called ray.init, even after
+# ray.shutdown; a later fork there (the multiprocessing pools of diagnose) can then hang. The Ray
+# tests therefore run in a child pytest of their own (test_ray_tests_in_their_own_process).
+CHILD_ENV = "SOFTENVS_SWEEPS_RAY_CHILD"
+IN_CHILD = os.environ.get(CHILD_ENV) == "1"
+in_ray_child = pytest.mark.skipif(not IN_CHILD, reason="runs in its own process: "
+                                  "test_ray_tests_in_their_own_process")
+RAY_TESTS = ("test_tiny_sweep_on_local_ray", "test_datasets_deterministic_per_seed")
+
+
+def test_ray_tests_in_their_own_process():
+    if IN_CHILD:
+        pytest.skip("this is the child process")
+    r = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", __file__,
+                        "-k", " or ".join(RAY_TESTS)], env={**os.environ, CHILD_ENV: "1"},
+                       capture_output=True, text=True, timeout=900)
+    assert r.returncode == 0, r.stdout[-4000:] + r.stderr[-2000:]
+    assert f"{len(RAY_TESTS)} passed" in r.stdout
 
 
 @pytest.fixture(scope="module")
@@ -75,6 +96,7 @@ def test_split_and_deployment_error(tiny_prep):
         heldout_rmse(p, lambda w: np.zeros((len(w), 3)), 3)
 
 
+@in_ray_child
 def test_tiny_sweep_on_local_ray(ray_local, tmp_path):
     """2 LSTM configs x 1 seed through Ray Tune: one finite result per config with the grid's
     keys, sorted tables written, and each trial equal to the same training run in-process."""
@@ -104,6 +126,7 @@ def test_tiny_sweep_on_local_ray(ray_local, tmp_path):
     assert (tmp_path / "data" / f"{settings.data_spec().name}.json").exists()
 
 
+@in_ray_child
 def test_datasets_deterministic_per_seed(ray_local, tmp_path):
     from agents.sweeps.data import generate_datasets
 

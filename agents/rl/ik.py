@@ -223,17 +223,23 @@ class Seed004Feedforward(SeedPipeline):
     """Seed 004's actuator-space feedforward: goal tip direction -> (theta, phi) -> eq. (8)'s
     actuator angles q (deg, ``config_to_q``) -> pressures u_i = f_i(q_i) (bar, the 6th-order
     ``CharacterisationFit`` of eq. 13). The fit needs single-chamber sweeps, so this pipeline
-    gets its own N commands (``commands``: chamber k mod 3 at a uniform pressure, the others
-    vented, each from rest) with q_i from the measured tip axis."""
+    gets its own N commands (``commands``: seed 004's protocol, every chamber at the 0.05 bar
+    preload and chamber k mod 3 at a uniform pressure above it, each from rest) with q_i from
+    the measured tip axis."""
 
     name = "seed 004 CharacterisationFit feedforward"
 
     def commands(self, n: int, seed: int) -> np.ndarray:
-        """(n, 3) single-chamber commands in [-1, 1]."""
+        """(n, 3) single-chamber commands in [-1, 1] above the preload (the fit's u = 0 point)."""
+        from agents.seed004.poly import CharacterisationFit
+
         rng = np.random.default_rng(seed)
-        A = -np.ones((int(n), 3))
-        A[np.arange(int(n)), np.arange(int(n)) % 3] = rng.uniform(-1.0, 1.0, int(n))
-        return A.astype(np.float32)
+        n = int(n)
+        pre = np.maximum(CharacterisationFit().preload, self.low)
+        U = np.tile(pre, (n, 1))
+        k = np.arange(n) % 3
+        U[np.arange(n), k] = rng.uniform(pre[k], self.high[k])
+        return self.to_action(U).astype(np.float32)
 
     @staticmethod
     def _theta_phi_deg(axis) -> tuple[np.ndarray, np.ndarray]:

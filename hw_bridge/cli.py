@@ -420,6 +420,9 @@ def main(argv=None) -> int:
     except SystemExit as exc:  # --help
         return int(exc.code or 0)
     previous = signal.signal(signal.SIGTERM, _sigterm) if _main_thread() else None
+    # Ctrl-C must vent even where SIGINT came in ignored (a background job of a non-interactive
+    # shell inherits SIG_IGN, and Python then never raises KeyboardInterrupt)
+    prev_int = signal.signal(signal.SIGINT, signal.default_int_handler) if _main_thread() else None
     try:
         return a.fn(a)
     except KeyboardInterrupt:
@@ -434,6 +437,8 @@ def main(argv=None) -> int:
     finally:
         if previous is not None:
             signal.signal(signal.SIGTERM, previous)
+        if prev_int is not None:
+            signal.signal(signal.SIGINT, prev_int)
 
 
 def _main_thread() -> bool:

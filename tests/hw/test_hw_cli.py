@@ -133,12 +133,19 @@ def test_bad_input_is_one_line_and_exit_2(tmp_path, capsys, argv, words):
     assert not (tmp_path / "out.csv").exists()
 
 
-def test_ctrl_c_during_a_protocol_vents_and_exits_130(emulated_rig, tmp_path):
+def _ignore_sigint():  # what a background job of a non-interactive shell inherits
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+@pytest.mark.parametrize("inherited", ["default", "ignored"])
+def test_ctrl_c_during_a_protocol_vents_and_exits_130(emulated_rig, tmp_path, inherited):
+    """Ctrl-C vents whatever SIGINT disposition the CLI inherited."""
     emu, rig = emulated_rig()
     out = tmp_path / "interrupted.csv"
     proc = subprocess.Popen([sys.executable, "-m", "hw_bridge.cli", "protocol", "seed000", "--rig", str(rig),
                              "--out", str(out), "--commands", "500", "--settle", "0.5"],
-                            cwd=ROOT, stderr=subprocess.PIPE, text=True)
+                            cwd=ROOT, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=_ignore_sigint if inherited == "ignored" else None)
     try:
         assert wait_until(lambda: out.exists() and out.read_text().count("\n") >= 3, timeout_s=30.0)
         assert wait_until(lambda: emu.regulator.state == "RUN" and any(emu.regulator.setpoints_mbar), 5.0)

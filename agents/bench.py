@@ -1,4 +1,4 @@
-"""Seed 000 benchmarks on the simulator: ``python -m agents.bench NAME [--quick] [--json F]``.
+"""Seed 000 benchmarks on the simulator: ``python -m softenvs.agents.bench NAME [--quick] [--json F]``.
 
 - ``table3``: single segment (SoftPneumatic1Seg-v0 with hysteresis). Train on a synthetic log
   (seed-000 protocol), then command each model's predicted pressures to the env and measure the
@@ -196,7 +196,7 @@ def trajectory_shapes(radius_ws: float, n_total: int, rng) -> list[np.ndarray]:
 
 def note(msg: str) -> None:
     """Progress line on stderr (the table goes to stdout)."""
-    print(f"[agents.bench {time.strftime('%H:%M:%S')}] {msg}", file=sys.stderr, flush=True)
+    print(f"[softenvs.agents.bench {time.strftime('%H:%M:%S')}] {msg}", file=sys.stderr, flush=True)
 
 
 # ------------------------------------------------------------------------------ rows
@@ -208,7 +208,7 @@ def _row(method, setting, metric, ours, paper=None, ci=None):
 
 
 def _err_row(method, setting, err, paper=None):
-    from agents.common.metrics import rmse_ci
+    from softenvs.agents.common.metrics import rmse_ci
 
     r, lo, hi = rmse_ci(err)
     return _row(method, setting, "rmse_mm", r, paper, (lo, hi))
@@ -216,8 +216,8 @@ def _err_row(method, setting, err, paper=None):
 
 # ------------------------------------------------------------------------------ table3
 def table3(cfg: Config, verbose: bool) -> list[dict]:
-    from agents.common.metrics import euclidean
-    from agents.seed000 import FNN, GaussianProcess, GeometricIK, SequenceIK
+    from softenvs.agents.common.metrics import euclidean
+    from softenvs.agents.seed000 import FNN, GaussianProcess, GeometricIK, SequenceIK
     from softenvs.replay import synth
 
     effects = effects_for(cfg, 1, crosstalk=False)
@@ -273,9 +273,9 @@ def two_segment_logs(cfg: Config):
 
 
 def table4(cfg: Config, verbose: bool) -> list[dict]:
-    from agents.common.metrics import euclidean, paired_t
-    from agents.seed000 import RSCC, CCGeometric, CCRedundantIK, Geometry, MonolithicLSTM
-    from agents.seed000.cc import bend_angle
+    from softenvs.agents.common.metrics import euclidean, paired_t
+    from softenvs.agents.seed000 import RSCC, CCGeometric, CCRedundantIK, Geometry, MonolithicLSTM
+    from softenvs.agents.seed000.cc import bend_angle
 
     effects = effects_for(cfg, 2, crosstalk=True)
     lp, ld, lb = two_segment_logs(cfg)
@@ -347,7 +347,7 @@ def _per_command_ms(fn, n_cmd: int, reps: int) -> float:
 def latency(cfg: Config, verbose: bool) -> list[dict]:
     import torch
 
-    from agents.seed000 import (FNN, RSCC, CCGeometric, GaussianProcess, GeometricIK,
+    from softenvs.agents.seed000 import (FNN, RSCC, CCGeometric, GaussianProcess, GeometricIK,
                                 MonolithicLSTM, SequenceIK)
     from softenvs.replay import synth
 
@@ -426,12 +426,12 @@ BENCHMARKS = {"table3": table3, "table4": table4, "latency": latency}
 
 
 def _seed001(cfg, verbose):  # seed 001 (PAUL): agents/seed001/bench.py
-    from agents.seed001.bench import bench
+    from softenvs.agents.seed001.bench import bench
     return bench(cfg, verbose)
 
 
 def _seed004(cfg, verbose):  # seed 004 (FiberSPA): agents/seed004/bench.py
-    from agents.seed004.bench import bench
+    from softenvs.agents.seed004.bench import bench
     return bench(cfg, verbose)
 
 
@@ -439,12 +439,12 @@ BENCHMARKS.update({"seed001": _seed001, "seed004": _seed004})
 
 
 def _seed002(cfg, verbose):  # seed 002 (ScissorDTPM): agents/seed002/bench.py
-    from agents.seed002.bench import run
+    from softenvs.agents.seed002.bench import run
     return run(quick=cfg.n_train < Config().n_train, seed=cfg.seed, verbose=verbose, note=note)
 
 
 def _seed003(cfg, verbose):  # seed 003 (TrunkArm): agents/seed003/bench.py
-    from agents.seed003.bench import run
+    from softenvs.agents.seed003.bench import run
     return run(quick=cfg.n_train < Config().n_train, seed=cfg.seed, verbose=verbose, note=note)
 
 
@@ -452,12 +452,12 @@ BENCHMARKS.update({"seed002": _seed002, "seed003": _seed003})
 
 
 def _sim2real(cfg, verbose):  # seed 000 sim-to-real on korn2026: agents/seed000/sim2real.py
-    from agents.seed000.sim2real import bench
+    from softenvs.agents.seed000.sim2real import bench
     return bench(cfg, verbose, note)
 
 
 def _sample_efficiency(cfg, verbose):  # seed 000 Fig. 5: agents/seed000/sample_efficiency.py
-    from agents.seed000.sample_efficiency import bench
+    from softenvs.agents.seed000.sample_efficiency import bench
     return bench(cfg, verbose, note)
 
 
@@ -465,7 +465,7 @@ BENCHMARKS.update({"sim2real": _sim2real, "sample-efficiency": _sample_efficienc
 
 
 def _rl(cfg, verbose):  # SB3 PPO/SAC vs learned IK at equal interactions: agents/rl/bench.py
-    from agents.rl.bench import RLConfig, run
+    from softenvs.agents.rl.bench import RLConfig, run
     quick = cfg.n_train < Config().n_train
     return run(RLConfig.quick_cfg(cfg.seed) if quick else RLConfig(seed=cfg.seed), verbose, note)
 
@@ -494,7 +494,7 @@ def markdown(name: str, rows: list[dict]) -> str:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m agents.bench", description=__doc__.split("\n")[0])
+    ap = argparse.ArgumentParser(prog="python -m softenvs.agents.bench", description=__doc__.split("\n")[0])
     ap.add_argument("name", choices=sorted(BENCHMARKS))
     ap.add_argument("--quick", action="store_true", help="small data, few epochs (smoke run)")
     ap.add_argument("--json", type=Path, default=None, help="write the rows to this JSON file")

@@ -119,7 +119,7 @@ class HeldSetpoint:
     """Setpoint holding of the regulator-bridge rigs (RB1: seed 000/004 regulators, the trunk's manifold).
 
     Subclasses set ``nu``, ``commanded``, ``_feed_s`` (longest gap between re-sends, s: see
-    :func:`feed_period`) and implement :meth:`_driver` (the :class:`~hw_bridge.regulator.RegulatorDriver`),
+    :func:`feed_period`) and implement :meth:`_driver` (the :class:`~softenvs.hw.regulator.RegulatorDriver`),
     :meth:`_resend` and :meth:`_vent`; ``_vent_target`` names the device in messages.
     """
 

@@ -1,6 +1,6 @@
 """Serial-port plumbing shared by the drivers: open, write, read a line by a deadline.
 
-pyserial failures become :mod:`hw_bridge.errors` exceptions with one-line
+pyserial failures become :mod:`softenvs.hw.errors` exceptions with one-line
 messages; reading never blocks past the caller's deadline (time in seconds,
 ``time.monotonic`` clock).
 """

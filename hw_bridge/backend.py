@@ -4,7 +4,7 @@
 :class:`HardwareBackend` with :meth:`HardwareBackend.from_rig`; the env then drives it exactly
 like the simulator (softenvs.envs.base.BACKEND_PROTOCOL):
 
-- ``command(u)`` sends pressures (bar) through :class:`~hw_bridge.regulator.RegulatorDriver`
+- ``command(u)`` sends pressures (bar) through :class:`~softenvs.hw.regulator.RegulatorDriver`
   (clamped to the rig's limits); ``commanded`` is what was sent, in whole mbar;
 - ``advance(dt)`` waits dt seconds of ``time.monotonic`` while re-sending the setpoint so that
   neither the host nor the firmware watchdog vents (and samples every ``record.sample_period_s``);
@@ -20,8 +20,8 @@ like the simulator (softenvs.envs.base.BACKEND_PROTOCOL):
 Safety: any failure inside a call (a device error, a missing sensor, Ctrl-C) vents the regulators
 before the exception leaves, and its message says whether the vent went through. A tracker
 sensor that is MISSING, DISABLED, absent from the reply or whose frames stop advancing raises
-:class:`~hw_bridge.errors.SensorMissing`: the backend never returns a stale pose. Every sample is
-appended to a crash-safe canonical log (:class:`~hw_bridge.record.Recorder`) when the rig names one.
+:class:`~softenvs.hw.errors.SensorMissing`: the backend never returns a stale pose. Every sample is
+appended to a crash-safe canonical log (:class:`~softenvs.hw.record.Recorder`) when the rig names one.
 """
 
 from __future__ import annotations
@@ -99,11 +99,11 @@ def robot_for_rig(rig: Rig, robot=None):
 class HardwareBackend(HeldSetpoint, RigBackend):
     """A rig (regulator bridge + NDI Aurora) with the simulator's interface.
 
-    Build it with :meth:`from_rig`. ``rig``: a parsed :class:`~hw_bridge.rig.Rig`; ``robot``: the
+    Build it with :meth:`from_rig`. ``rig``: a parsed :class:`~softenvs.hw.rig.Rig`; ``robot``: the
     env's RobotSpec (None: from the rig); ``record``: a log path overriding the rig's ``record``
     (False: record nothing); ``log_meta``: extra fields of the log's sidecar. Times in s, pressures
     in bar, poses in m. Close it (or leave its ``with`` block) to vent and release the ports; a
-    finaliser does it at interpreter exit. Failure guard, watchdog feeding: :mod:`hw_bridge._rigcore`.
+    finaliser does it at interpreter exit. Failure guard, watchdog feeding: :mod:`softenvs.hw._rigcore`.
     """
 
     def __init__(self, rig: Rig, robot=None, *, record: str | Path | bool | None = None,

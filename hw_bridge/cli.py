@@ -9,7 +9,7 @@
 simulator, writes a rig file pointing at them and, with ``--log-received``, every command the
 devices receive (JSON lines); it runs until Ctrl-C, SIGTERM or ``--duration`` seconds. A rig file
 whose ``env`` is TrunkArm-v0, ScissorDTPM-v0 or PaulSegment-v0 is served by the emulators of
-``hw_bridge.trunk``, ``hw_bridge.dtpm`` or ``hw_bridge.paul`` instead.
+``softenvs.hw.trunk``, ``softenvs.hw.dtpm`` or ``softenvs.hw.paul`` instead.
 
 ``protocol`` runs ``seed000`` (alias ``random``: N random 0/1/2-chamber commands, default 500,
 each held ``--settle`` s, default the rig's ``settle.hold_s``) or ``seed004`` (alias ``sweep``:
@@ -17,7 +17,7 @@ per chamber ``--cycles`` ascending/descending sweeps from ``--preload`` bar to t
 in regulator-resolution steps, or over N levels with ``--commands N``) and records every sample to
 the canonical log LOG (crash-safe; an existing LOG is never overwritten): the rest reading after
 the reset, one reading at the end of each hold and, with ``--sample-period``, readings during it.
-On the other seeds' rigs (``hw_bridge.robot_protocols``; logs in the robot's own format):
+On the other seeds' rigs (``softenvs.hw.robot_protocols``; logs in the robot's own format):
 ``seed001`` (alias ``paul``, a PaulSegment-v0 rig: N (500) unique inflation-time points, each after a
 full deflation, hold 2.5 s), ``seed002`` (alias ``dtpm``, a ScissorDTPM-v0 rig: N (300) PWM pairs,
 ``--sampling`` manipulability or uniform, in one block per ``--loads`` entry (g, default the seed's

@@ -82,7 +82,7 @@ def encode(verb: str, seq: int, fields: Sequence[object] = (), host_verbs: froze
 def decode(line: bytes, host_verbs: frozenset = DT1_HOST_VERBS, int_verbs: frozenset = frozenset({"PWM"})
            ) -> protocol.Message:
     """Decode one DT1 line (or one of another RB1-framed protocol: ``host_verbs``, and the verbs whose fields
-    are integers, ``int_verbs``); FrameError, ChecksumError or MessageError as :func:`hw_bridge.protocol.decode`."""
+    are integers, ``int_verbs``); FrameError, ChecksumError or MessageError as :func:`softenvs.hw.protocol.decode`."""
     if not isinstance(line, (bytes, bytearray)):
         raise FrameError(f"line must be bytes, got {type(line).__name__}")
     line = bytes(line)
@@ -568,7 +568,7 @@ def make_dtpm_env(rig: str | Path | DtpmRig, **env_kwargs):
 # ---------------------------------------------------------------------------------- emulated rig
 
 class DtpmEmulatedRig(EmulatedRigBase):
-    """The DTPM controller emulated on a pty (:class:`hw_bridge.emulators.dtpm.DtpmEmulator`), driven by a
+    """The DTPM controller emulated on a pty (:class:`softenvs.hw.emulators.dtpm.DtpmEmulator`), driven by a
     softenvs ScissorSim with the rig's ``emulate.effects`` (e.g. ``{payload: {mass_kg: 0.15}}``)."""
 
     _where = "the DTPM controller of rig {name} on a pseudo-terminal"

@@ -1,7 +1,7 @@
 """A whole rig emulated on pseudo-terminals, its poses computed by a softenvs Simulator.
 
-:class:`EmulatedRig` starts a :class:`~hw_bridge.emulators.RegulatorEmulator` and an
-:class:`~hw_bridge.emulators.AuroraEmulator` for a rig file. Every TX frame the Aurora serves is
+:class:`EmulatedRig` starts a :class:`~softenvs.hw.emulators.RegulatorEmulator` and an
+:class:`~softenvs.hw.emulators.AuroraEmulator` for a rig file. Every TX frame the Aurora serves is
 computed from the pressures the regulator emulator applies at that instant (its first-order lag
 included): ``sim.command(p)``, ``sim.advance(elapsed)``, ``sim.measure(noise=True)`` gives the tips
 in the base sensor frame (m); they are placed in the field generator's frame behind the fixed base

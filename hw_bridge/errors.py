@@ -16,8 +16,8 @@ failed experiment says what happened without a traceback.
 A rig file that cannot be used raises :class:`RigError` (a ``ValueError``: the
 file, not the device, is at fault); its message names the file and the key.
 
-Malformed lines themselves raise :class:`hw_bridge.protocol.ProtocolError`, and
-invalid pressure commands raise :class:`hw_bridge.safety.CommandError`; both
+Malformed lines themselves raise :class:`softenvs.hw.protocol.ProtocolError`, and
+invalid pressure commands raise :class:`softenvs.hw.safety.CommandError`; both
 are ``ValueError`` because the caller, not the device, is at fault.
 """
 

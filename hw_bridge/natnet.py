@@ -57,7 +57,7 @@ Marker sets, markers, skeletons, assets and force plates are parsed to stay alig
 **Tracking lost**: Motive keeps streaming a rigid body it lost with bit 0 of its params
 cleared (its pose is then the last one or zeros), or drops it from the frame. Neither ever
 comes back as a pose: :meth:`NatNetClient.rigid_bodies` re-reads up to ``missing_retries`` new
-frames and then raises :class:`~hw_bridge.errors.SensorMissing` naming the id, its role and
+frames and then raises :class:`~softenvs.hw.errors.SensorMissing` naming the id, its role and
 what the frame said. No new frame within ``timeout_s`` raises ``DeviceTimeout``; packets that
 keep repeating one frame number raise ``SensorMissing`` (frozen stream); ``retries + 1``
 undecodable packets in a row raise ``DeviceProtocolError``. There is no degraded mode.
@@ -65,7 +65,7 @@ undecodable packets in a row raise ``DeviceProtocolError``. There is no degraded
 **Transport**: the client binds a UDP socket to ``(local_ip, data_port)`` (joining
 ``multicast_group`` if given: Motive's multicast mode, default 239.255.42.99:1511) and sends
 NAT_CONNECT from it to the server's command port (1510); the server answers there and, in
-unicast mode, streams frames to that socket. The emulator (``hw_bridge.emulators.natnet``)
+unicast mode, streams frames to that socket. The emulator (``softenvs.hw.emulators.natnet``)
 streams to every client that connected.
 """
 
@@ -446,7 +446,7 @@ class NatNetClient:
                     continue
                 if not supported(self.natnet_version):
                     raise DeviceMismatch(f"{self.where} streams NatNet {'.'.join(map(str, self.natnet_version))}; "
-                                         "hw_bridge.natnet decodes NatNet 2.7 to 4.x")
+                                         "softenvs.hw.natnet decodes NatNet 2.7 to 4.x")
                 return self.natnet_version
         raise DeviceTimeout(f"no NAT_SERVERINFO reply from {self.where} after {1 + self.retries} NAT_CONNECT(s) "
                             f"of {self.timeout_s:g} s; is Motive streaming?")

@@ -13,7 +13,7 @@ with a serial break, and a pseudo-terminal has neither (on Linux
 so it cannot be driven against an emulator, and it has no way to inject
 faults. The subset needed here is small and documented by NDI, so it is
 implemented directly: every code path, including missing sensors, bad CRCs
-and cut-off replies, is tested against :mod:`hw_bridge.emulators.ndi`, and the
+and cut-off replies, is tested against :mod:`softenvs.hw.emulators.ndi`, and the
 project gains no binary dependency.
 
 Framing (NDI serial API): a command is ``NAME:params`` followed by the four

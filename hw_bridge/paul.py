@@ -485,7 +485,7 @@ def make_paul_env(rig: str | Path | PaulRig, **env_kwargs):
 
 class PaulEmulatedRig(EmulatedRigBase):
     """PAUL's valve controller (pty) and camera tracker (loopback UDP), both driven by one PaulSimulator
-    (``hw_bridge.emulators.paul``). ``received_log``: JSON lines of every line the valve controller receives."""
+    (``softenvs.hw.emulators.paul``). ``received_log``: JSON lines of every line the valve controller receives."""
 
     def __init__(self, rig: str | Path | PaulRig, *, received_log: str | Path | None = None) -> None:
         from .emulators.paul import PaulCameraEmulator, PaulValveEmulator, paul_simulator

@@ -27,7 +27,7 @@ Device to host::
 
 The full contract, with the ACK fields of every command and the device's
 watchdog, is in ``hw_bridge/PROTOCOL.md``. This module only encodes and
-decodes; it knows nothing about limits (see :mod:`hw_bridge.safety`).
+decodes; it knows nothing about limits (see :mod:`softenvs.hw.safety`).
 """
 
 from __future__ import annotations

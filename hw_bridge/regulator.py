@@ -3,13 +3,13 @@
 Rigs: seed 000 (six Hoerbiger Tecno Basic regulators, 0-1.8 bar, behind an
 Arduino Uno R4; the robot's safe range is 0-1.6 bar) and seed 004 (three Festo
 VEAB regulators on 2 bar supply behind an Arduino Uno). The wire protocol is
-:mod:`hw_bridge.protocol`; pressures are **bar** (gauge) here and integer
+:mod:`softenvs.hw.protocol`; pressures are **bar** (gauge) here and integer
 **mbar** on the wire; times are **seconds**.
 
 Safety layers, outermost first:
 
-1. every command passes :func:`hw_bridge.safety.clamp_command` and
-   :func:`~hw_bridge.safety.to_wire_mbar`, so nothing outside the rig's
+1. every command passes :func:`softenvs.hw.safety.clamp_command` and
+   :func:`~softenvs.hw.safety.to_wire_mbar`, so nothing outside the rig's
    ``Limits`` is ever encoded (invalid input raises ``CommandError`` and sends
    nothing);
 2. on connect the driver reads the firmware's compiled-in limits (PING) and
@@ -79,7 +79,7 @@ class RegulatorDriver:
     """Pressure commands to a regulator bridge over a serial port.
 
     ``port``: serial device path (for the emulator, its pty path).
-    ``limits``: the rig's :class:`~hw_bridge.safety.Limits`.
+    ``limits``: the rig's :class:`~softenvs.hw.safety.Limits`.
     ``timeout_s``: how long to wait for each reply attempt.
     ``watchdog_s``: vent when ``set_pressures`` was not called for this long
     (``None`` disables the host watchdog; the firmware's own watchdog stays).
@@ -103,7 +103,7 @@ class RegulatorDriver:
         connect_timeout_s: float = 3.0,
     ) -> None:
         if not isinstance(limits, Limits):
-            raise TypeError(f"limits must be a hw_bridge.safety.Limits, got {type(limits).__name__}")
+            raise TypeError(f"limits must be a softenvs.hw.safety.Limits, got {type(limits).__name__}")
         for name, value in (("timeout_s", timeout_s), ("connect_timeout_s", connect_timeout_s)):
             if not (isinstance(value, (int, float)) and value > 0):
                 raise ValueError(f"{name} must be a positive number of seconds, got {value!r}")

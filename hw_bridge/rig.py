@@ -1,7 +1,7 @@
 """Rig files: which serial ports, limits, sensors and settle rules a hardware backend uses.
 
 A rig file is YAML; its schema is documented in ``hw_bridge/README.md``. :func:`load_rig`
-checks every key and value and raises :class:`~hw_bridge.errors.RigError` with a one-line
+checks every key and value and raises :class:`~softenvs.hw.errors.RigError` with a one-line
 message naming the file and the key. Relative paths inside the file (``model``, ``record``)
 are resolved against the file's folder. Units: bar, s, mm, as the key names say.
 """

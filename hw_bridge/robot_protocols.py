@@ -1,7 +1,7 @@
 """Seeds 001-003's data-collection protocols on their hardware backends, recorded in each robot's own log.
 
-Each runner drives a backend of :mod:`hw_bridge.paul`, :mod:`hw_bridge.dtpm` or :mod:`hw_bridge.trunk`
-and appends every sample to a :class:`~hw_bridge.record.TableRecorder` whose columns are those the
+Each runner drives a backend of :mod:`softenvs.hw.paul`, :mod:`softenvs.hw.dtpm` or :mod:`softenvs.hw.trunk`
+and appends every sample to a :class:`~softenvs.hw.record.TableRecorder` whose columns are those the
 robot's reader expects (``softenvs.robots.<robot>.logfile``), so ``softenvs diagnose/calibrate --env
 <ID> LOG`` reads the log as it is being written (and after a crash or SIGKILL).
 

@@ -1,7 +1,7 @@
 """Pressure limits of a rig and the one gate every pressure command passes.
 
 Units: pressures in **bar** (gauge), rates in **bar/s**, time in **s**; the wire
-carries integer **mbar** (:mod:`hw_bridge.protocol`).
+carries integer **mbar** (:mod:`softenvs.hw.protocol`).
 
 :func:`clamp_command` accepts any Python object and either raises
 :class:`CommandError` or returns a float64 array inside the limits:

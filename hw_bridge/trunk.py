@@ -5,10 +5,10 @@ arm's 12 actuators with 0-120 kPa; OptiTrack (Motive, 100 frames/s) tracks a rig
 base {S_0} and at the end of every segment {S_1}..{S_3}; a NI USB-6212 DAQ reads the 12 strips'
 divider voltages at 1000 Hz, and "Motive ... coordinates all motion capture data and sensor
 inputs from the DAQ": Motive relays the DAQ's analog inputs to its NatNet clients as a
-*device* of the frame of data (:mod:`hw_bridge.natnet`). So one NatNet stream carries frames and
+*device* of the frame of data (:mod:`softenvs.hw.natnet`). So one NatNet stream carries frames and
 voltages, sampled together.
 
-- :class:`Manifold`: the manifold is a regulator-bridge variant (:mod:`hw_bridge.regulator`,
+- :class:`Manifold`: the manifold is a regulator-bridge variant (:mod:`softenvs.hw.regulator`,
   protocol RB1 of PROTOCOL.md, with ``N_CHANNELS = 16`` lines). Commands are **kPa** per chamber
   (12, the env's action order); ``chamber_lines`` maps chamber i to its manifold line. The four
   unused lines are always sent 0 mbar (their limit is 0..1 mbar: ``Limits`` needs min < max and
@@ -65,7 +65,7 @@ DAQ_RANGE_V = 10.0
 
 @dataclass(frozen=True)
 class ManifoldConfig:
-    """Manifold link (a :class:`~hw_bridge.rig.RegulatorLink`), its ``lines`` (16), the line (1-based) of
+    """Manifold link (a :class:`~softenvs.hw.rig.RegulatorLink`), its ``lines`` (16), the line (1-based) of
     each chamber, and the limits in kPa (per chamber) and kPa/s."""
 
     link: RegulatorLink
@@ -137,7 +137,7 @@ class TrunkRig:
     doc: dict = field(default_factory=dict)
 
     def chamber_limits(self) -> Limits:
-        """The 12 chambers' limits in bar (for :func:`~hw_bridge.safety.clamp_command`)."""
+        """The 12 chambers' limits in bar (for :func:`~softenvs.hw.safety.clamp_command`)."""
         m = self.manifold
         rate = None if m.max_rate_kpa_s is None else (m.max_rate_kpa_s / KPA_PER_BAR,) * N_CHAMBERS
         return Limits(tuple(v / KPA_PER_BAR for v in m.min_kpa), tuple(v / KPA_PER_BAR for v in m.max_kpa), rate,
@@ -326,7 +326,7 @@ class TrunkHardwareBackend(HeldSetpoint, RigBackend):
     Algorithm 1 on the measured frames. ``model``/``data``: a nominal TrunkSimulator at its statics of
     the measured pressures (rendering only; not fitted to the frames). Any failure inside a call vents
     before the exception leaves; ``close()`` vents and releases the port and the socket (failure guard and
-    watchdog feeding: :mod:`hw_bridge._rigcore`).
+    watchdog feeding: :mod:`softenvs.hw._rigcore`).
     """
 
     _vent_target = "manifold"

@@ -1,6 +1,6 @@
 """Benchmark ``rl``: PPO and SAC vs a learned-IK FNN at the same number of robot interactions.
 
-``python -m agents.bench rl [--quick] [--json F] [--seed S]`` (or ``python -m agents.rl.bench``
+``python -m softenvs.agents.bench rl [--quick] [--json F] [--seed S]`` (or ``python -m softenvs.agents.rl.bench``
 with ``--logdir D`` and ``--steps N``). For each env (quick: SoftPneumatic1Seg-v0 and
 PaulSegment-v0; full: all six), on its quasi-static reaching task with one command per episode:
 
@@ -81,7 +81,7 @@ def _row(method, setting, metric, ours):
 
 
 def _note(msg: str) -> None:
-    print(f"[agents.rl {time.strftime('%H:%M:%S')}] {msg}", file=sys.stderr, flush=True)
+    print(f"[softenvs.agents.rl {time.strftime('%H:%M:%S')}] {msg}", file=sys.stderr, flush=True)
 
 
 def run(cfg: RLConfig | None = None, verbose: bool = False, note=None) -> list[dict]:
@@ -175,7 +175,7 @@ def main(argv=None) -> int:
     import json
     from pathlib import Path
 
-    ap = argparse.ArgumentParser(prog="python -m agents.rl.bench",
+    ap = argparse.ArgumentParser(prog="python -m softenvs.agents.rl.bench",
                                  description=__doc__.split("\n")[0])
     ap.add_argument("--quick", action="store_true", help="two envs, N=500, 30 targets")
     ap.add_argument("--steps", type=int, default=None, help="budget N (commands) per method")

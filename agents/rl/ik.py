@@ -55,7 +55,7 @@ class InverseFNN:
     def fit(self, X: np.ndarray, A: np.ndarray) -> "InverseFNN":
         import torch
 
-        from agents.common.base import seeded
+        from softenvs.agents.common.base import seeded
 
         torch.set_num_threads(1)
         X = torch.as_tensor(np.asarray(X, dtype=np.float32))
@@ -159,8 +159,8 @@ class Seed000SequenceIK(SeedPipeline):
         self.rest_xy_mm = self.rest_obs[a:a + 2] * 1e3
 
     def _fit(self, R, U) -> None:
-        from agents.common.data import make_windows
-        from agents.seed000.ik import SequenceIK
+        from softenvs.agents.common.data import make_windows
+        from softenvs.agents.seed000.ik import SequenceIK
 
         rel = R[:, self._slice][:, :2] * 1e3 - self.rest_xy_mm  # (n, 2) mm from rest
         k = self.m + 2  # states per episode: m + 1 rest states, then the tip
@@ -187,7 +187,7 @@ class Seed001ReferenceGenerator(SeedPipeline):
     name = "seed 001 ReferenceGenerator"
 
     def _fit(self, R, U) -> None:
-        from agents.seed001.nets import ReferenceGenerator
+        from softenvs.agents.seed001.nets import ReferenceGenerator
 
         a, b = (int(i) for i in self.task.achieved.split(":")[1:])
         # the seed's own stopping rule (6 validation checks, at most 1000 epochs); no epochs
@@ -206,7 +206,7 @@ class Seed002LearnedKinematics(SeedPipeline):
     name = "seed 002 LearnedKinematics (GRU+Conv1D, load)"
 
     def _fit(self, R, U) -> None:
-        from agents.seed002.model import LearnedKinematics
+        from softenvs.agents.seed002.model import LearnedKinematics
 
         self.load_g_ = float(np.mean(R[:, 4]) * 1e3)  # obs: pos (2) m, encoders (2), load kg
         X = np.column_stack([R[:, 0:2] * 1e3, R[:, 4] * 1e3])
@@ -231,7 +231,7 @@ class Seed004Feedforward(SeedPipeline):
 
     def commands(self, n: int, seed: int) -> np.ndarray:
         """(n, 3) single-chamber commands in [-1, 1] above the preload (the fit's u = 0 point)."""
-        from agents.seed004.poly import CharacterisationFit
+        from softenvs.agents.seed004.poly import CharacterisationFit
 
         rng = np.random.default_rng(seed)
         n = int(n)
@@ -248,8 +248,8 @@ class Seed004Feedforward(SeedPipeline):
                 np.degrees(np.arctan2(axis[:, 1], axis[:, 0])))
 
     def _fit(self, R, U) -> None:
-        from agents.seed004.control import config_to_q
-        from agents.seed004.poly import CharacterisationFit
+        from softenvs.agents.seed004.control import config_to_q
+        from softenvs.agents.seed004.poly import CharacterisationFit
 
         from .tasks import achieved
 
@@ -262,7 +262,7 @@ class Seed004Feedforward(SeedPipeline):
         self.model_ = CharacterisationFit(random_state=self.random_state).fit(Q, P)
 
     def _command(self, goal) -> np.ndarray:
-        from agents.seed004.control import config_to_q
+        from softenvs.agents.seed004.control import config_to_q
 
         th, ph = self._theta_phi_deg(goal)
         return self.model_.predict(config_to_q(th, ph))[0]

@@ -207,9 +207,9 @@ def plot_curves(curves: dict, path):
 
 
 def bench(cfg, verbose: bool, note=lambda s: None) -> list[dict]:
-    """``python -m agents.bench sample-efficiency [--quick] [--seed S] [--hysteresis BAR]``
+    """``python -m softenvs.agents.bench sample-efficiency [--quick] [--seed S] [--hysteresis BAR]``
     (``cfg``: the bench Config; quick when its n_train is below the default)."""
-    from agents.bench import Config
+    from softenvs.agents.bench import Config
 
     from .sim2real import plot_dir
 

@@ -297,16 +297,16 @@ def plot_dir() -> Path:
 
 
 def bench(cfg, verbose: bool, note=lambda s: None) -> list[dict]:
-    """``python -m agents.bench sim2real [--quick] [--seed S]`` (``cfg``: the bench Config; quick
+    """``python -m softenvs.agents.bench sim2real [--quick] [--seed S]`` (``cfg``: the bench Config; quick
     when its n_train is below the default). Exits with status 2 and one line where the
     korn2026 data are absent."""
     import sys
 
-    from agents.bench import Config
+    from softenvs.agents.bench import Config
 
     quick = cfg.n_train < Config().n_train
     if find_log() is None:
-        print(f"agents.bench sim2real: the korn2026 P log is not under {DATA}", file=sys.stderr)
+        print(f"softenvs.agents.bench sim2real: the korn2026 P log is not under {DATA}", file=sys.stderr)
         raise SystemExit(2)
     scfg = Sim2RealConfig.quick(cfg.seed) if quick else Sim2RealConfig(seed=cfg.seed)
     out = plot_dir() / ("sim2real_quick.png" if quick else "sim2real.png")

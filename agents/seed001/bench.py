@@ -1,4 +1,4 @@
-"""Benchmark ``seed001`` (``python -m agents.bench seed001 [--quick] [--json F] [--seed S]``).
+"""Benchmark ``seed001`` (``python -m softenvs.agents.bench seed001 [--quick] [--json F] [--seed S]``).
 
 Seed 001, Section 4.1 on PaulSegment-v0 with the cords' crosstalk and nonlinearity (hysteresis,
 saturation) effects, the sensor behaviour the seed reports: train the Reference Generator and
@@ -86,9 +86,9 @@ def run(n_train: int = 700, n_targets: int = 40, seed: int = 0, verbose: bool = 
 
 
 def bench(cfg, verbose: bool) -> list[dict]:
-    """Entry of agents.bench: ``cfg`` is its Config; quick when its n_train is below the full
+    """Entry of softenvs.agents.bench: ``cfg`` is its Config; quick when its n_train is below the full
     default (Config.quick), then 250 training points instead of 700."""
-    from agents.bench import Config, note
+    from softenvs.agents.bench import Config, note
 
     quick = cfg.n_train < Config().n_train
     return run(n_train=250 if quick else 700, seed=cfg.seed, verbose=verbose, note=note)

@@ -1,4 +1,4 @@
-"""Seed 002 benchmark (``python -m agents.bench seed002 [--quick] [--json F]``).
+"""Seed 002 benchmark (``python -m softenvs.agents.bench seed002 [--quick] [--json F]``).
 
 On the simulated rig (``rig.EFFECTS``: compliance, clearance, quantization, payload):
 

@@ -1,4 +1,4 @@
-"""Seed 003 benchmark (``python -m agents.bench seed003 [--quick] [--json F]``).
+"""Seed 003 benchmark (``python -m softenvs.agents.bench seed003 [--quick] [--json F]``).
 
 Data (TrunkArm-v0 with all its effects: sensor non-linearity/hysteresis/relaxation and the
 arm's dynamics; ``softenvs.robots.trunk_arm.synth``, samples every 0.5 s): a training log of

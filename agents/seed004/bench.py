@@ -1,4 +1,4 @@
-"""Benchmark ``seed004`` (``python -m agents.bench seed004 [--quick] [--json F] [--seed S]``).
+"""Benchmark ``seed004`` (``python -m softenvs.agents.bench seed004 [--quick] [--json F] [--seed S]``).
 
 Seed 004, Sections 5-6 on FiberSPA-v0 with the seed's effects (chamber asymmetry, chamber-wall
 hysteresis, 8-bit regulator quantization with the preload dead band, stiffening; values in
@@ -66,9 +66,9 @@ def run(n_char: int = 1500, seed: int = 0, rate_hz: float = 20.0, period_s: floa
 
 
 def bench(cfg, verbose: bool) -> list[dict]:
-    """Entry of agents.bench: quick (600 characterisation commands instead of 1500) when the
+    """Entry of softenvs.agents.bench: quick (600 characterisation commands instead of 1500) when the
     Config's n_train is below the full default (Config.quick)."""
-    from agents.bench import Config, note
+    from softenvs.agents.bench import Config, note
 
     quick = cfg.n_train < Config().n_train
     return run(n_char=600 if quick else 1500, seed=cfg.seed, note=note)

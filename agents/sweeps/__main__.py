@@ -1,4 +1,4 @@
-"""``python -m agents.sweeps``: see ``agents.sweeps.cli``."""
+"""``python -m softenvs.agents.sweeps``: see ``softenvs.agents.sweeps.cli``."""
 
 import sys
 

@@ -1,11 +1,11 @@
-"""Command line of the sweeps (``python -m agents.sweeps``).
+"""Command line of the sweeps (``python -m softenvs.agents.sweeps``).
 
 ```
-python -m agents.sweeps seed000-grid [--address ADDR] [--quick] [--out DIR] [--n-seeds N]
+python -m softenvs.agents.sweeps seed000-grid [--address ADDR] [--quick] [--out DIR] [--n-seeds N]
         [--cpus-per-trial C] [--num-cpus N] [--arch lstm|transformer ...] [--n-commands N]
         [--epochs-lstm E] [--epochs-transformer E] [--data-seed S] [--env ENV]
         [--effects NAME ...] [--traj-len L] [--test-fraction F] [--log-to-driver]
-python -m agents.sweeps datasets [--address ADDR] [--out DIR] [--seeds S ...] [--n-commands N]
+python -m softenvs.agents.sweeps datasets [--address ADDR] [--out DIR] [--seeds S ...] [--n-commands N]
         [--env ENV] [--effects NAME ...] [--num-cpus N] [--log-to-driver]
 ```
 
@@ -21,7 +21,7 @@ import argparse
 import sys
 import time
 
-PROG = "agents.sweeps"
+PROG = "softenvs.agents.sweeps"
 
 
 class UsageError(Exception):

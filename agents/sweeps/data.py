@@ -3,7 +3,7 @@
 - ``DataSpec``: which log to synthesise (env, effect names, commands, seed). ``synth_log(spec)``
   is a pure function of the spec (``softenvs.replay.synth``: seed-000 protocol, measurement
   noise drawn from the same seed), so a seed fixes the log on any machine.
-- ``Prepared``: one log settled once (``agents.common.data.settle``), with a *fixed*
+- ``Prepared``: one log settled once (``softenvs.agents.common.data.settle``), with a *fixed*
   trajectory-wise test split (``test_fraction`` of the trajectories, drawn with ``split_seed``,
   independent of the trial seed) and the log rows of every settled hold. All trials of a sweep
   share one ``Prepared`` (through Ray's object store).
@@ -143,7 +143,7 @@ class Prepared:
         """(W, Y, G, I, test) windows of eq. (3) for this log: W (n, m+1, d) of the role's
         positions (mm from rest), Y (n, nu) bar, G trajectory ids, I settled sample index of
         each window's target, test (n,) bool."""
-        from agents.common.data import make_windows
+        from softenvs.agents.common.data import make_windows
 
         st = self.settled
         W, Y, G, I = make_windows(st.rel(self.role)[:, None, :2], st.u, st.traj, m, kind)
@@ -157,7 +157,7 @@ def prepare(log: Log, traj_len: int = 50, test_fraction: float = 0.2, split_seed
     drawn with ``split_seed``. ``lead_in``: the first holds of each test trajectory keep their
     logged commands (they bring the robot onto the trajectory) and are not scored; it must
     exceed every evaluated history m (6 for the grid's m <= 5 with input U)."""
-    from agents.common.data import settle
+    from softenvs.agents.common.data import settle
 
     if not 0 <= lead_in < traj_len // 2:
         raise ValueError(f"lead_in must be in [0, traj_len / 2), got {lead_in}")

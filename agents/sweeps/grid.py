@@ -99,7 +99,7 @@ def param_space(arch: str, grid: dict | None = None, seeds=range(N_SEEDS)) -> di
 
 def build_model(config: dict, settings: SweepSettings):
     """The ``SequenceIK`` of one trial configuration (no progress bar)."""
-    from agents.seed000 import SequenceIK
+    from softenvs.agents.seed000 import SequenceIK
 
     arch = config["arch"]
     common = dict(arch=arch, input=settings.input, dropout=settings.dropout, lr=settings.lr,

@@ -1,6 +1,6 @@
 """Base of the emulators of RB1-framed line devices (regulator bridge RB1, DTPM DT1, PAUL valves PV1).
 
-:class:`LineDevice` is a :class:`~hw_bridge.emulators._pty.PtyDevice` that decodes every received
+:class:`LineDevice` is a :class:`~softenvs.hw.emulators._pty.PtyDevice` that decodes every received
 line with its protocol's decoder, records it (:attr:`LineDevice.received`, ``on_received``, and a
 JSON-lines log), answers damaged lines ``NAK CRC|FRAME|SYNTAX|VERB`` and lines carrying a device
 verb (ACK/NAK) ``NAK VERB``, and passes every valid host command to the subclass's
@@ -56,7 +56,7 @@ def check_switches(faults_type: type, switches: dict) -> None:
 
 
 def nak_seq(line: bytes) -> int:
-    """Seq a device puts in the NAK of a damaged line: :func:`hw_bridge.protocol.seq_of` of the text
+    """Seq a device puts in the NAK of a damaged line: :func:`softenvs.hw.protocol.seq_of` of the text
     before the first `` *``, with the terminator (``\\n``, then one ``\\r``) removed first, as the
     decoder does; so ``PING 5\\n`` (no checksum) is answered ``NAK 5 FRAME`` (the firmware's answer)."""
     text = line[:-1] if line.endswith(b"\n") else line

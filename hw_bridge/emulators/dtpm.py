@@ -11,7 +11,7 @@ Every received line is recorded in :attr:`DtpmEmulator.received` (:class:`Receiv
 verb, seq, the PWM values in us, decode error) and, with ``log_path``, as JSON lines. Framing, NAKs,
 the received-lines log and the fault switches (:meth:`inject`: ``drop_replies``, ``garble_replies``,
 ``bad_crc_replies``, ``partial_replies``, ``nak_crc``, ``delay_s``, ``disconnect_after``) are the
-regulator emulator's (:class:`~hw_bridge.emulators._line.LineDevice`). The reference firmware
+regulator emulator's (:class:`~softenvs.hw.emulators._line.LineDevice`). The reference firmware
 ``hw_bridge/firmware/dtpm_controller/dtpm_controller.ino`` answers every line the same way.
 """
 
@@ -40,7 +40,7 @@ class ReceivedDtpmLine:
 
 
 class DtpmEmulator(LineDevice):
-    """The DT1 controller of ``rig`` (a :class:`~hw_bridge.dtpm.DtpmRig`) on a pty, driven by a ScissorSim."""
+    """The DT1 controller of ``rig`` (a :class:`~softenvs.hw.dtpm.DtpmRig`) on a pty, driven by a ScissorSim."""
 
     decode = staticmethod(dtpm.decode)
     encode = staticmethod(dtpm.encode)

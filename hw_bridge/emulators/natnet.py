@@ -1,9 +1,9 @@
 """Loopback emulator of an OptiTrack Motive NatNet server (UDP on 127.0.0.1), NatNet 3.1 by default.
 
 It answers NAT_CONNECT on its command port with NAT_SERVERINFO (stating ``natnet_version``) and
-streams NAT_FRAMEOFDATA packets in that version's layout (:func:`hw_bridge.natnet.encode_frame`:
+streams NAT_FRAMEOFDATA packets in that version's layout (:func:`softenvs.hw.natnet.encode_frame`:
 2.7-2.x with per-body markers, 3.x/4.0, or 4.1+ with section byte sizes and an asset section; see
-:mod:`hw_bridge.natnet`) at ``rate_hz`` (100 frames/s, seed 003's camera
+:mod:`softenvs.hw.natnet`) at ``rate_hz`` (100 frames/s, seed 003's camera
 rate) to every client that connected. Each frame's rigid bodies come from ``poses(t_s)`` ->
 {id: (position_m (3,), quat_wxyz (4,))} and its devices from ``devices(t_s)`` -> {id: array
 (n_channels, n_samples) V} (both called in the emulator thread; ``t_s``: s since start).

@@ -1,6 +1,6 @@
 """Emulator of an NDI Aurora on a pseudo-terminal, serving poses from a callable.
 
-It answers the subset implemented by :mod:`hw_bridge.ndi` (INIT, PHSR,
+It answers the subset implemented by :mod:`softenvs.hw.ndi` (INIT, PHSR,
 PINIT, PENA, TSTART, TSTOP, TX:0001) with NDI's framing and CRC-16, and
 keeps the Aurora's modes: handles must be initialised before they are
 enabled, the system initialised before tracking, and TX is only valid while

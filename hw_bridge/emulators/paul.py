@@ -7,7 +7,7 @@ the statics and reports the cords' voltages (the simulator's INA noise with ``no
 The camera answers TIP with the statics' tip (plus the simulator's camera noise) in 0.01 mm and a
 frame number that advances at ``fps``.
 
-Faults: the valve emulator is a :class:`~hw_bridge.emulators._line.LineDevice` (framing, NAKs,
+Faults: the valve emulator is a :class:`~softenvs.hw.emulators._line.LineDevice` (framing, NAKs,
 received-lines log, and the regulator emulator's switches: ``inject``: ``drop_replies``,
 ``garble_replies``, ``bad_crc_replies``, ``partial_replies``, ``nak_crc``, ``delay_s``,
 ``disconnect_after``); the reference firmware ``hw_bridge/firmware/paul_valves/paul_valves.ino``

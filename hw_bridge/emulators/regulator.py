@@ -1,6 +1,6 @@
 """Emulator of the regulator bridge firmware on a pseudo-terminal.
 
-It speaks :mod:`hw_bridge.protocol` like ``firmware/regulator_bridge.ino``:
+It speaks :mod:`softenvs.hw.protocol` like ``firmware/regulator_bridge.ino``:
 clamps setpoints to its own compiled-in limits (mbar), vents on ESTOP and
 when no valid line came for ``watchdog_ms``, and reports measured pressures
 that follow the setpoint with first-order dynamics of time constant
@@ -13,7 +13,7 @@ and, with ``log_path``, appended to a JSON-lines file. Framing, NAKs, the log an
 the fault switches (:class:`RegulatorFaults`: ``drop_replies``, ``garble_replies``,
 ``bad_crc_replies``, ``partial_replies``, ``nak_crc``, ``delay_s``, ``disconnect_after``;
 changed at run time with :meth:`RegulatorEmulator.inject`) are
-:class:`~hw_bridge.emulators._line.LineDevice`'s, shared with the DT1 and PV1 emulators.
+:class:`~softenvs.hw.emulators._line.LineDevice`'s, shared with the DT1 and PV1 emulators.
 
 Usage::
 
@@ -35,7 +35,7 @@ from ._line import LineDevice, LineFaults
 __all__ = ["RegulatorEmulator", "RegulatorFaults", "ReceivedCommand"]
 
 RegulatorFaults = LineFaults
-"""The fault switches (:class:`~hw_bridge.emulators._line.LineFaults`), under the name this module gave them."""
+"""The fault switches (:class:`~softenvs.hw.emulators._line.LineFaults`), under the name this module gave them."""
 
 
 @dataclass(frozen=True)

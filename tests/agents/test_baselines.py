@@ -4,9 +4,9 @@ import numpy as np
 import pytest
 from scipy.optimize import approx_fprime
 
-from agents.bench import execute, make_env, make_sim
-from agents.seed000 import FNN, GaussianProcess, GeometricIK
-from agents.seed000.baselines import allocate_moment, chamber_directions, gp_nll
+from softenvs.agents.bench import execute, make_env, make_sim
+from softenvs.agents.seed000 import FNN, GaussianProcess, GeometricIK
+from softenvs.agents.seed000.baselines import allocate_moment, chamber_directions, gp_nll
 from softenvs.replay import synth
 from fixtures_seed000 import rng  # noqa: F401  (pytest fixtures)
 

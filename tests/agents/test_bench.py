@@ -12,7 +12,7 @@ KEYS = {"method", "setting", "metric", "ours", "paper"}
 
 def _run(tmp_path, *args):
     out = tmp_path / "bench.json"
-    res = subprocess.run([sys.executable, "-m", "agents.bench", *args, "--quick", "--json",
+    res = subprocess.run([sys.executable, "-m", "softenvs.agents.bench", *args, "--quick", "--json",
                           str(out)], capture_output=True, text=True, timeout=180)
     assert res.returncode == 0, res.stderr[-2000:]
     doc = json.loads(out.read_text())
@@ -49,6 +49,6 @@ def test_table3_quick_json(tmp_path):
 
 @pytest.mark.parametrize("name", ["nope"])
 def test_unknown_benchmark_is_an_error(name):
-    res = subprocess.run([sys.executable, "-m", "agents.bench", name], capture_output=True,
+    res = subprocess.run([sys.executable, "-m", "softenvs.agents.bench", name], capture_output=True,
                          text=True, timeout=60)
     assert res.returncode != 0 and "invalid choice" in res.stderr

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from agents.seed000.cc import (CCRedundantIK, Geometry, bend_angle, bend_radius, cc_rotation,
+from softenvs.agents.seed000.cc import (CCRedundantIK, Geometry, bend_angle, bend_radius, cc_rotation,
                                cc_state)
 from softenvs.robots.pneumatic.spec import RobotSpec
 from softenvs.sim.simulator import Simulator

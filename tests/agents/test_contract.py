@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 import torch
 
-from agents.common import BaseEstimator, NotFittedError, clone, load, module_weights
-from agents.seed000 import (FNN, RSCC, CCGeometric, CrosstalkPredictor, GaussianProcess,
+from softenvs.agents.common import BaseEstimator, NotFittedError, clone, load, module_weights
+from softenvs.agents.seed000 import (FNN, RSCC, CCGeometric, CrosstalkPredictor, GaussianProcess,
                             GeometricIK, MonolithicLSTM, SequenceIK)
 from fixtures_seed000 import log1, logs2, rng  # noqa: F401  (pytest fixtures)
 
@@ -96,7 +96,7 @@ def test_load_refuses_another_class(data, tmp_path):
 def test_saved_file_records_log_source(data, tmp_path):
     est, _, _ = _fit("lstm", data)
     payload = torch.load(est.save(tmp_path / "a.pt"), weights_only=True)
-    assert payload["class"] == "agents.seed000.ik.SequenceIK"
+    assert payload["class"] == "softenvs.agents.seed000.ik.SequenceIK"
     back = load(tmp_path / "a.pt")
     assert back.provenance_["source"]["sources"] == ["softenvs synth seed=0"]
     assert back.provenance_["random_state"] == 0

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from agents.common.data import (make_windows, path_windows, settle, split_groups,
+from softenvs.agents.common.data import (make_windows, path_windows, settle, split_groups,
                                 state_features, step_features, u_features)
 from softenvs.logs import Log
 from softenvs.replay import protocol_timeline
@@ -107,7 +107,7 @@ def test_path_windows_match_training_windows_after_rest(kind, rng):
 
 
 def test_log_dataset_pairs_each_window_with_its_command(log1):
-    from agents.seed000 import SequenceIK
+    from softenvs.agents.seed000 import SequenceIK
 
     est = SequenceIK(m=1, epochs=1, verbose=False)
     W, Y, G, _ = est._dataset([log1])

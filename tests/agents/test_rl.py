@@ -7,8 +7,8 @@ import warnings
 import numpy as np
 import pytest
 
-from agents.rl import evaluate, load, make_env, make_targets, train
-from agents.rl.tasks import TASKS, achieved, make_raw
+from softenvs.agents.rl import evaluate, load, make_env, make_targets, train
+from softenvs.agents.rl.tasks import TASKS, achieved, make_raw
 
 ENV = "SoftPneumatic1Seg-v0"
 warnings.filterwarnings("ignore", message=".*clipped.*")
@@ -76,8 +76,8 @@ def test_trained_policy_beats_constant_and_random_commands(tmp_path):
 
 
 def test_bench_rows_schema(tmp_path):
-    from agents.bench import BENCHMARKS
-    from agents.rl.bench import RLConfig, run, table
+    from softenvs.agents.bench import BENCHMARKS
+    from softenvs.agents.rl.bench import RLConfig, run, table
 
     assert "rl" in BENCHMARKS
     cfg = RLConfig(envs=("FiberSPA-v0",), n_steps=64, n_targets=4, fnn_epochs=50,
@@ -103,8 +103,8 @@ def test_seed_pipelines_cover_every_env_and_rescale_commands():
     learns proprioception); a pipeline's command units map onto [-1, 1] and back."""
     from softenvs.registration import ENVS
 
-    from agents.rl.bench import NO_SEED_PIPELINE
-    from agents.rl.ik import SEED_PIPELINES, Seed001ReferenceGenerator
+    from softenvs.agents.rl.bench import NO_SEED_PIPELINE
+    from softenvs.agents.rl.ik import SEED_PIPELINES, Seed001ReferenceGenerator
 
     assert set(SEED_PIPELINES) == set(ENVS)
     assert {e for e, c in SEED_PIPELINES.items() if c is None} == set(NO_SEED_PIPELINE)
@@ -116,7 +116,7 @@ def test_seed_pipelines_cover_every_env_and_rescale_commands():
 
 
 def test_bench_cli_rejects_bad_input(capsys):
-    from agents.rl.bench import main
+    from softenvs.agents.rl.bench import main
 
     with pytest.raises(SystemExit) as e:
         main(["--steps", "0"])
@@ -140,7 +140,7 @@ def test_trunk_returns_to_rest_after_an_extreme_command():
 
 
 def test_agents_bench_rl_quick_cli(tmp_path):
-    """``python -m agents.bench rl --quick --json F``: the CI-sized run, its JSON rows, and the
+    """``python -m softenvs.agents.bench rl --quick --json F``: the CI-sized run, its JSON rows, and the
     learners ahead of the data-free references on both quick envs."""
     import os
     import subprocess
@@ -148,7 +148,7 @@ def test_agents_bench_rl_quick_cli(tmp_path):
 
     out = tmp_path / "rl.json"
     env = {**os.environ, "TMPDIR": str(tmp_path)}  # the policies' temporary logdir
-    res = subprocess.run([sys.executable, "-m", "agents.bench", "rl", "--quick", "--json",
+    res = subprocess.run([sys.executable, "-m", "softenvs.agents.bench", "rl", "--quick", "--json",
                           str(out)], capture_output=True, text=True, timeout=300, env=env)
     assert res.returncode == 0, res.stderr[-2000:]
     doc = json.loads(out.read_text())

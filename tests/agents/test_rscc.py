@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from agents.bench import execute, make_env, make_sim, reachable_targets
-from agents.seed000 import RSCC
+from softenvs.agents.bench import execute, make_env, make_sim, reachable_targets
+from softenvs.agents.seed000 import RSCC
 from softenvs.replay import synth
 from fixtures_seed000 import logs2  # noqa: F401  (pytest fixtures)
 
@@ -89,7 +89,7 @@ def _J(cc, Z, pd):
 
 
 def test_tip_jacobian_is_the_derivative_of_eq5():
-    from agents.seed000.cc import Geometry
+    from softenvs.agents.seed000.cc import Geometry
 
     g, rng = Geometry(), np.random.default_rng(3)
     # the straight proximal (r1 = 0, the analytic limit) needs a wider difference step: the

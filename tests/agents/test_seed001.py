@@ -4,10 +4,10 @@ import numpy as np
 import pytest
 import torch
 
-from agents.common.base import NotFittedError, module_weights
-from agents.seed001 import (PaulController, ReferenceGenerator, StateEstimator,
+from softenvs.agents.common.base import NotFittedError, module_weights
+from softenvs.agents.seed001 import (PaulController, ReferenceGenerator, StateEstimator,
                             inflation_rows, reachable_targets)
-from agents.seed001.bench import EFFECTS
+from softenvs.agents.seed001.bench import EFFECTS
 from softenvs.robots.paul_segment.env import PaulSegmentEnv
 from softenvs.robots.paul_segment.synth import synth
 

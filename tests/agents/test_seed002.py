@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 import torch
 
-from agents.common.base import module_weights
-from agents.seed002 import (EFFECTS, LearnedKinematics, collect, guided_coverage,
+from softenvs.agents.common.base import module_weights
+from softenvs.agents.seed002 import (EFFECTS, LearnedKinematics, collect, guided_coverage,
                             paper_accuracy, track, trajectory)
-from agents.seed002.rig import rmse_mm
+from softenvs.agents.seed002.rig import rmse_mm
 from softenvs.robots.scissor_dtpm import kinematics as K
 from softenvs.robots.scissor_dtpm.synth import synth
 
@@ -112,7 +112,7 @@ def test_learned_models_beat_the_mean_and_the_load_feature_helps(rig_data):
 
 def test_learned_ik_tracks_better_than_the_analytic_model(rig_data):
     train, _ = rig_data
-    from agents.seed002.rig import analytic_pwm
+    from softenvs.agents.seed002.rig import analytic_pwm
 
     ik = LearnedKinematics(arch="gru", epochs=300, random_state=0).fit(train)
     tg = trajectory("T1", 15)
@@ -135,8 +135,8 @@ def test_guided_sampling_covers_low_manipulability_better():
 
 
 def test_quick_bench_json_schema(tmp_path, monkeypatch):
-    from agents import bench
-    from agents.seed002 import bench as b2
+    from softenvs.agents import bench
+    from softenvs.agents.seed002 import bench as b2
 
     tiny = b2.Config002(epochs=5, n_seeds=1, reps=2, n_points=3, wrong_actual=(0,),
                         wrong_inputs=(0, 300), dist_seeds=1, n_per_load=3, n_test=6,
@@ -163,7 +163,7 @@ def test_quick_bench_json_schema(tmp_path, monkeypatch):
 
 
 def test_track_registers_effects_and_applies_the_actual_load(monkeypatch):
-    """A fresh ``agents.seed002`` (no synth imported, no "dtpm" effects registered) can run the
+    """A fresh ``softenvs.agents.seed002`` (no synth imported, no "dtpm" effects registered) can run the
     rig, and ``track`` puts the actual load on the platform: the same T1 PWMs sag by tens of
     mm (-Y) at 300 g (the error a load-aware model must make with a 300 g wrong input)."""
     import importlib
@@ -173,9 +173,9 @@ def test_track_registers_effects_and_applies_the_actual_load(monkeypatch):
 
     monkeypatch.delitem(KIND_REGISTRY, "dtpm", raising=False)
     for name in list(sys.modules):
-        if name.startswith(("agents.seed002", "softenvs.robots.scissor_dtpm")):
+        if name.startswith(("softenvs.agents.seed002", "softenvs.robots.scissor_dtpm")):
             monkeypatch.delitem(sys.modules, name)
-    fresh = importlib.import_module("agents.seed002")
+    fresh = importlib.import_module("softenvs.agents.seed002")
     U = fresh.analytic_pwm(trajectory("T1", 4))
     d = fresh.track(U, 300.0, seed=3, noise=False) - fresh.track(U, 0.0, seed=3, noise=False)
     dx, dy = d.mean(0)

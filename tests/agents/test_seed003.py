@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 import torch
 
-from agents.common.base import module_weights
-from agents.seed003 import Arch1, Arch2, log_arrays, rmse_mm
-from agents.seed003.bench import robust_synth
+from softenvs.agents.common.base import module_weights
+from softenvs.agents.seed003 import Arch1, Arch2, log_arrays, rmse_mm
+from softenvs.agents.seed003.bench import robust_synth
 
 torch.set_num_threads(1)
 
@@ -99,8 +99,8 @@ def test_trained_models_beat_the_mean_predictor(logs):
 
 
 def test_quick_bench_json_schema(tmp_path, monkeypatch, logs):
-    from agents import bench
-    from agents.seed003 import bench as b3
+    from softenvs.agents import bench
+    from softenvs.agents.seed003 import bench as b3
 
     # the fixture's logs stand in for the synthesised ones (the simulator is the slow part)
     monkeypatch.setattr(b3, "datasets", lambda cfg: (logs[0], [logs[1]]))

@@ -3,10 +3,10 @@
 import numpy as np
 import pytest
 
-from agents.common.base import NotFittedError
-from agents.seed004 import (AdaptivePID, CharacterisationFit, single_chamber_samples,
+from softenvs.agents.common.base import NotFittedError
+from softenvs.agents.seed004 import (AdaptivePID, CharacterisationFit, single_chamber_samples,
                             square_trajectory, track, wrap_deg)
-from agents.seed004.bench import EFFECTS
+from softenvs.agents.seed004.bench import EFFECTS
 from softenvs.robots.fiber_spa.env import FiberSPAEnv
 from softenvs.robots.fiber_spa.synth import synth
 

@@ -1,4 +1,4 @@
-"""``python -m agents.bench seed004 --quick --json F``: schema and the paper's numbers."""
+"""``python -m softenvs.agents.bench seed004 --quick --json F``: schema and the paper's numbers."""
 
 import json
 import math
@@ -10,7 +10,7 @@ KEYS = {"method", "setting", "metric", "ours", "paper"}
 
 def test_seed004_quick_json(tmp_path):
     out = tmp_path / "s4.json"
-    res = subprocess.run([sys.executable, "-m", "agents.bench", "seed004", "--quick", "--json",
+    res = subprocess.run([sys.executable, "-m", "softenvs.agents.bench", "seed004", "--quick", "--json",
                           str(out)], capture_output=True, text=True, timeout=180)
     assert res.returncode == 0, res.stderr[-2000:]
     doc = json.loads(out.read_text())

@@ -1,5 +1,5 @@
-"""Seed-000 studies: ``agents.bench sim2real`` (korn2026 real log; skipped if ../shared is
-absent) and ``agents.bench sample-efficiency`` (simulation): schema, no leakage between
+"""Seed-000 studies: ``softenvs.agents.bench sim2real`` (korn2026 real log; skipped if ../shared is
+absent) and ``softenvs.agents.bench sample-efficiency`` (simulation): schema, no leakage between
 calibration, fine-tune and test commands, determinism, and what the quick runs reliably show."""
 
 import json
@@ -12,8 +12,8 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from agents.seed000 import sample_efficiency as se
-from agents.seed000 import sim2real as s2r
+from softenvs.agents.seed000 import sample_efficiency as se
+from softenvs.agents.seed000 import sim2real as s2r
 
 KEYS = {"method", "setting", "metric", "ours", "paper"}
 
@@ -21,7 +21,7 @@ KEYS = {"method", "setting", "metric", "ours", "paper"}
 def _bench_json(name, tmp_path):
     out = tmp_path / f"{name}.json"
     env = {**os.environ, "AGENTS_PLOT_DIR": str(tmp_path)}
-    res = subprocess.run([sys.executable, "-m", "agents.bench", name, "--quick", "--json",
+    res = subprocess.run([sys.executable, "-m", "softenvs.agents.bench", name, "--quick", "--json",
                           str(out)], capture_output=True, text=True, timeout=300, env=env)
     assert res.returncode == 0, res.stderr[-2000:]
     doc = json.loads(out.read_text())
@@ -72,7 +72,7 @@ def test_fine_tune_is_deterministic_and_keeps_the_pretrained_scaling():
     rng = np.random.default_rng(0)
     W = rng.normal(size=(60, 3, 8))
     Y = rng.uniform(0, 1.8, size=(60, 3))
-    from agents.seed000 import SequenceIK
+    from softenvs.agents.seed000 import SequenceIK
 
     base = SequenceIK(m=2, epochs=2, verbose=False, random_state=0).fit(W, Y)
     groups = np.arange(60) // 10
@@ -110,7 +110,7 @@ def test_sim2real_quick_bench(tmp_path):
 
 
 def test_sim2real_bench_without_data_exits_2(monkeypatch, capsys):
-    from agents.bench import Config
+    from softenvs.agents.bench import Config
 
     monkeypatch.setattr(s2r, "find_log", lambda *a, **k: None)
     with pytest.raises(SystemExit) as exc:

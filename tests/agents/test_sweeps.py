@@ -10,10 +10,10 @@ import sys
 import numpy as np
 import pytest
 
-from agents.common.data import settle
-from agents.sweeps import GRIDS, LSTM_GRID, TRANSFORMER_GRID, configs
-from agents.sweeps.data import DataSpec, heldout_rmse, hold_rows, prepare, synth_log
-from agents.sweeps.grid import (SweepSettings, load_prepared, param_space, run_sweep,
+from softenvs.agents.common.data import settle
+from softenvs.agents.sweeps import GRIDS, LSTM_GRID, TRANSFORMER_GRID, configs
+from softenvs.agents.sweeps.data import DataSpec, heldout_rmse, hold_rows, prepare, synth_log
+from softenvs.agents.sweeps.grid import (SweepSettings, load_prepared, param_space, run_sweep,
                                 run_trial)
 
 # a tiny setting: 60 commands in trajectories of 10 (6 full ones: 1 test, 1 validation)
@@ -45,7 +45,7 @@ def test_ray_tests_in_their_own_process():
 @pytest.fixture(scope="module")
 def ray_local():
     """One local Ray instance (2 CPUs, temp dir removed afterwards) for this module."""
-    from agents.sweeps.runtime import ray_session
+    from softenvs.agents.sweeps.runtime import ray_session
 
     with ray_session(None, num_cpus=2) as info:
         yield info
@@ -128,7 +128,7 @@ def test_tiny_sweep_on_local_ray(ray_local, tmp_path):
 
 @in_ray_child
 def test_datasets_deterministic_per_seed(ray_local, tmp_path):
-    from agents.sweeps.data import generate_datasets
+    from softenvs.agents.sweeps.data import generate_datasets
 
     specs = [DataSpec(n_commands=30, seed=s) for s in (3, 4)]
     a = generate_datasets(specs, tmp_path / "a")
@@ -151,11 +151,11 @@ def test_datasets_deterministic_per_seed(ray_local, tmp_path):
     ["unknown-command"],
 ])
 def test_cli_bad_args_exit_2_one_line(args, tmp_path):
-    r = subprocess.run([sys.executable, "-m", "agents.sweeps", *args, "--out", str(tmp_path)]
+    r = subprocess.run([sys.executable, "-m", "softenvs.agents.sweeps", *args, "--out", str(tmp_path)]
                        if args[0] != "unknown-command" else
-                       [sys.executable, "-m", "agents.sweeps", *args],
+                       [sys.executable, "-m", "softenvs.agents.sweeps", *args],
                        capture_output=True, text=True, timeout=60)
     assert r.returncode == 2
     lines = r.stderr.strip().splitlines()
-    assert len(lines) == 1 and lines[0].startswith("agents.sweeps: error:"), r.stderr
+    assert len(lines) == 1 and lines[0].startswith("softenvs.agents.sweeps: error:"), r.stderr
     assert not list(tmp_path.iterdir())  # nothing started, nothing written

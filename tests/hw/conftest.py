@@ -9,9 +9,9 @@ import pytest
 if sys.platform == "win32":  # the emulators need pseudo-terminals
     pytest.skip("hardware-bridge tests need POSIX pseudo-terminals", allow_module_level=True)
 
-from hw_bridge.emulators import RegulatorEmulator  # noqa: E402
-from hw_bridge.regulator import RegulatorDriver  # noqa: E402
-from hw_bridge.safety import Limits  # noqa: E402
+from softenvs.hw.emulators import RegulatorEmulator  # noqa: E402
+from softenvs.hw.regulator import RegulatorDriver  # noqa: E402
+from softenvs.hw.safety import Limits  # noqa: E402
 from .hw_helpers import FAST_TIMEOUT_S  # noqa: E402
 
 
@@ -47,7 +47,7 @@ def emulated_rig(tmp_path):
 
     The emulators are stopped after the test (backends opened on them must be closed by the test).
     """
-    from hw_bridge.emulate import EmulatedRig
+    from softenvs.hw.emulate import EmulatedRig
 
     from .hw_helpers import rig_doc, write_yaml
 

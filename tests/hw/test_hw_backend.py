@@ -11,9 +11,9 @@ import numpy as np
 import pytest
 
 import softenvs  # noqa: F401  (registers the envs)
-from hw_bridge.backend import HardwareBackend
-from hw_bridge.errors import DeviceDisconnected, HardwareError, SensorMissing
-from hw_bridge.safety import ClampWarning, CommandError
+from softenvs.hw.backend import HardwareBackend
+from softenvs.hw.errors import DeviceDisconnected, HardwareError, SensorMissing
+from softenvs.hw.safety import ClampWarning, CommandError
 from softenvs.logs import load_log
 from softenvs.sim.simulator import Simulator
 
@@ -315,7 +315,7 @@ def test_reset_warns_when_the_tips_never_come_to_rest(emulated_rig):
 
 
 def test_reset_raises_when_the_regulators_do_not_exhaust(emulated_rig):
-    from hw_bridge.errors import NotAtRest
+    from softenvs.hw.errors import NotAtRest
 
     emu, rig = emulated_rig(emulate={"tau_s": 5.0}, settle={"vent_timeout_s": 0.1})
     with HardwareBackend.from_rig(rig) as hw:

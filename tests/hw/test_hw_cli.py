@@ -11,9 +11,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from hw_bridge import cli
-from hw_bridge.backend import HardwareBackend
-from hw_bridge.experiment import random_commands, sweep_commands
+from softenvs.hw import cli
+from softenvs.hw.backend import HardwareBackend
+from softenvs.hw.experiment import random_commands, sweep_commands
 from softenvs.logs import load_log
 
 from .hw_helpers import rig_doc, wait_until, write_yaml
@@ -29,7 +29,7 @@ def _run(argv, capsys):
 def test_emulate_cli_writes_a_rig_file_and_logs_every_received_command(tmp_path):
     src = write_yaml(tmp_path / "rig.yaml", rig_doc())
     rig, received = tmp_path / "pty-rig.yaml", tmp_path / "received.jsonl"
-    proc = subprocess.Popen([sys.executable, "-m", "hw_bridge.cli", "emulate", str(src), "--write-rig", str(rig),
+    proc = subprocess.Popen([sys.executable, "-m", "softenvs.hw.cli", "emulate", str(src), "--write-rig", str(rig),
                              "--log-received", str(received), "--duration", "30"],
                             cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
@@ -142,7 +142,7 @@ def test_ctrl_c_during_a_protocol_vents_and_exits_130(emulated_rig, tmp_path, in
     """Ctrl-C vents whatever SIGINT disposition the CLI inherited."""
     emu, rig = emulated_rig()
     out = tmp_path / "interrupted.csv"
-    proc = subprocess.Popen([sys.executable, "-m", "hw_bridge.cli", "protocol", "seed000", "--rig", str(rig),
+    proc = subprocess.Popen([sys.executable, "-m", "softenvs.hw.cli", "protocol", "seed000", "--rig", str(rig),
                              "--out", str(out), "--commands", "500", "--settle", "0.5"],
                             cwd=ROOT, stderr=subprocess.PIPE, text=True,
                             preexec_fn=_ignore_sigint if inherited == "ignored" else None)

@@ -11,9 +11,9 @@ import numpy as np
 import pytest
 import yaml
 
-from hw_bridge.daq import DaqDriverMissing, NatNetDaq, NidaqmxConfig, NidaqmxDaq, scale_volts
-from hw_bridge.errors import DeviceProtocolError, RigError, SensorMissing
-from hw_bridge.trunk import DaqConfig, TrunkEmulatedRig, TrunkHardwareBackend, load_trunk_rig
+from softenvs.hw.daq import DaqDriverMissing, NatNetDaq, NidaqmxConfig, NidaqmxDaq, scale_volts
+from softenvs.hw.errors import DeviceProtocolError, RigError, SensorMissing
+from softenvs.hw.trunk import DaqConfig, TrunkEmulatedRig, TrunkHardwareBackend, load_trunk_rig
 
 ROOT = Path(__file__).resolve().parents[2]
 SHIPPED = ROOT / "hw_bridge" / "rigs" / "truby2020.yaml"
@@ -114,7 +114,7 @@ def test_scaling_and_range_checks():
 
 
 def test_natnet_daq_reads_the_frame_device():
-    from hw_bridge.natnet import NatNetFrame
+    from softenvs.hw.natnet import NatNetFrame
 
     cfg = DaqConfig(3, tuple(range(11, -1, -1)))
     frame = NatNetFrame(5, {}, {3: np.arange(12.0)[:, None] * np.ones((1, 4)) / 2})
@@ -156,7 +156,7 @@ def test_trunk_rig_with_an_ni_daq_fails_to_open_cleanly_and_vents(tmp_path, caps
         with pytest.raises(DaqDriverMissing, match="NI-DAQmx is not installed"):
             TrunkHardwareBackend.from_rig(ni_rig)
         assert emu.regulator.received[-1].verb == "VENT"
-        from hw_bridge.cli import main
+        from softenvs.hw.cli import main
 
         rc = main(["protocol", "seed003", "--rig", str(ni_rig), "--out", str(tmp_path / "log"), "--commands", "2"])
     err = capsys.readouterr().err

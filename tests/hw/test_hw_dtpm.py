@@ -17,11 +17,11 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
 
-from hw_bridge import dtpm
-from hw_bridge.dtpm import DtpmController, DtpmEmulatedRig, DtpmHardwareBackend, load_dtpm_rig, make_dtpm_env
-from hw_bridge.errors import (DeviceDisconnected, DeviceMismatch, DeviceProtocolError, DeviceTimeout, EStopLatched,
+from softenvs.hw import dtpm
+from softenvs.hw.dtpm import DtpmController, DtpmEmulatedRig, DtpmHardwareBackend, load_dtpm_rig, make_dtpm_env
+from softenvs.hw.errors import (DeviceDisconnected, DeviceMismatch, DeviceProtocolError, DeviceTimeout, EStopLatched,
                               RigError)
-from hw_bridge.safety import ClampWarning, CommandError
+from softenvs.hw.safety import ClampWarning, CommandError
 
 from .hw_helpers import wait_until
 
@@ -211,7 +211,7 @@ def test_emulate_cli_serves_a_dtpm_rig(tmp_path):
     src = tmp_path / "dtpm.yaml"
     src.write_text(yaml.safe_dump(_doc()))
     rig, received = tmp_path / "dtpm-emu.yaml", tmp_path / "rx.jsonl"
-    proc = subprocess.Popen([sys.executable, "-m", "hw_bridge.cli", "emulate", str(src), "--write-rig", str(rig),
+    proc = subprocess.Popen([sys.executable, "-m", "softenvs.hw.cli", "emulate", str(src), "--write-rig", str(rig),
                              "--log-received", str(received), "--duration", "30"],
                             cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:

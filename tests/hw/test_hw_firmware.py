@@ -15,8 +15,8 @@ from pathlib import Path
 import pytest
 import serial
 
-from hw_bridge import protocol
-from hw_bridge.emulators import RegulatorEmulator
+from softenvs.hw import protocol
+from softenvs.hw.emulators import RegulatorEmulator
 
 ROOT = Path(__file__).resolve().parents[2]
 FIRMWARE = ROOT / "hw_bridge" / "firmware"

@@ -12,8 +12,8 @@ from __future__ import annotations
 
 import pytest
 
-from hw_bridge import dtpm, paul, protocol
-from hw_bridge.emulators._line import nak_seq
+from softenvs.hw import dtpm, paul, protocol
+from softenvs.hw.emulators._line import nak_seq
 
 from .test_hw_firmware import CXX, FIRMWARE, build, damaged, run_firmware, sealed, serve
 
@@ -101,7 +101,7 @@ def _dtpm_rig():
 
 
 def test_dt1_sketch_and_emulator_give_the_same_replies(dt1):
-    from hw_bridge.emulators.dtpm import DtpmEmulator
+    from softenvs.hw.emulators.dtpm import DtpmEmulator
 
     script = dt1_script()
     fw = run_firmware(dt1, script)
@@ -144,7 +144,7 @@ INA_ON = [b"#I2C 0x40 2 0x5DC0\n", b"#I2C 0x40 4 0x2EE0\n", b"#I2C 0x40 6 0x0008
 
 
 def test_pv1_sketch_and_emulator_give_the_same_replies(pv1):
-    from hw_bridge.emulators.paul import PaulValveEmulator, paul_simulator
+    from softenvs.hw.emulators.paul import PaulValveEmulator, paul_simulator
 
     script = pv1_script()
     fw = run_firmware(pv1, INA_ON + script)

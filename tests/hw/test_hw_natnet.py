@@ -9,10 +9,10 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from hw_bridge import natnet
-from hw_bridge.emulators import NatNetEmulator
-from hw_bridge.errors import DeviceMismatch, DeviceProtocolError, DeviceTimeout, SensorMissing
-from hw_bridge.natnet import NatNetClient, NatNetFormatError, RigidBody, decode_frame, decode_packet, encode_frame
+from softenvs.hw import natnet
+from softenvs.hw.emulators import NatNetEmulator
+from softenvs.hw.errors import DeviceMismatch, DeviceProtocolError, DeviceTimeout, SensorMissing
+from softenvs.hw.natnet import NatNetClient, NatNetFormatError, RigidBody, decode_frame, decode_packet, encode_frame
 
 from .hw_helpers import wait_until
 

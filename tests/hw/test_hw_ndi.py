@@ -8,11 +8,11 @@ import numpy as np
 import pytest
 import serial
 
-from hw_bridge import ndi
-from hw_bridge.emulators import AuroraEmulator
-from hw_bridge.errors import DeviceDisconnected, DeviceProtocolError, DeviceRejected, DeviceTimeout
-from hw_bridge.ndi import AuroraTracker, parse_phsr, parse_tx
-from hw_bridge.protocol import ChecksumError, FrameError, ProtocolError
+from softenvs.hw import ndi
+from softenvs.hw.emulators import AuroraEmulator
+from softenvs.hw.errors import DeviceDisconnected, DeviceProtocolError, DeviceRejected, DeviceTimeout
+from softenvs.hw.ndi import AuroraTracker, parse_phsr, parse_tx
+from softenvs.hw.protocol import ChecksumError, FrameError, ProtocolError
 
 TIMEOUT_S = 0.15
 

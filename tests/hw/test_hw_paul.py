@@ -18,10 +18,10 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
 
-from hw_bridge.errors import DeviceDisconnected, DeviceMismatch, DeviceProtocolError, DeviceTimeout, EStopLatched, \
+from softenvs.hw.errors import DeviceDisconnected, DeviceMismatch, DeviceProtocolError, DeviceTimeout, EStopLatched, \
     RigError, SensorMissing
-from hw_bridge.paul import PaulEmulatedRig, PaulHardwareBackend, PaulValves, load_paul_rig, make_paul_env
-from hw_bridge.safety import ClampWarning, CommandError
+from softenvs.hw.paul import PaulEmulatedRig, PaulHardwareBackend, PaulValves, load_paul_rig, make_paul_env
+from softenvs.hw.safety import ClampWarning, CommandError
 
 from .hw_helpers import wait_until
 
@@ -215,7 +215,7 @@ def test_emulate_cli_serves_a_paul_rig(tmp_path):
     src.write_text(yaml.safe_dump(_doc(valves={"max_exhaust_ms": 300, "max_inflate_ms": 300},
                                        emulate={"firmware_max_ms": 300})))
     rig, received = tmp_path / "paul-emu.yaml", tmp_path / "rx.jsonl"
-    proc = subprocess.Popen([sys.executable, "-m", "hw_bridge.cli", "emulate", str(src), "--write-rig", str(rig),
+    proc = subprocess.Popen([sys.executable, "-m", "softenvs.hw.cli", "emulate", str(src), "--write-rig", str(rig),
                              "--log-received", str(received), "--duration", "30"],
                             cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
@@ -240,7 +240,7 @@ def test_emulate_cli_serves_a_paul_rig(tmp_path):
 def test_protocol_md_pv1_ct1_example_is_exact():
     import re
 
-    from hw_bridge.paul import decode_ct1, decode_pv1
+    from softenvs.hw.paul import decode_ct1, decode_pv1
 
     text = (ROOT / "hw_bridge" / "PROTOCOL.md").read_text(encoding="utf-8")
     block = text.split("# Valve protocol PV1 and camera protocol CT1", 1)[1]

@@ -17,9 +17,9 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
 
-from hw_bridge.emulators import RegulatorEmulator
-from hw_bridge.regulator import RegulatorDriver
-from hw_bridge.safety import ClampWarning, CommandError, Limits
+from softenvs.hw.emulators import RegulatorEmulator
+from softenvs.hw.regulator import RegulatorDriver
+from softenvs.hw.safety import ClampWarning, CommandError, Limits
 from .hw_helpers import SAFE_TIMEOUT_S
 
 N = 6

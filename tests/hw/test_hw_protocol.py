@@ -9,8 +9,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from hw_bridge import protocol
-from hw_bridge.protocol import ChecksumError, FrameError, LineBuffer, MessageError, ProtocolError
+from softenvs.hw import protocol
+from softenvs.hw.protocol import ChecksumError, FrameError, LineBuffer, MessageError, ProtocolError
 
 PROTOCOL_MD = Path(__file__).resolve().parents[2] / "hw_bridge" / "PROTOCOL.md"
 

@@ -14,11 +14,11 @@ import numpy as np
 import pytest
 import yaml
 
-from hw_bridge.cli import main
-from hw_bridge.dtpm import DtpmEmulatedRig
-from hw_bridge.paul import PaulEmulatedRig
-from hw_bridge.robot_protocols import dtpm_commands, paul_commands, trunk_plan
-from hw_bridge.trunk import TrunkEmulatedRig
+from softenvs.hw.cli import main
+from softenvs.hw.dtpm import DtpmEmulatedRig
+from softenvs.hw.paul import PaulEmulatedRig
+from softenvs.hw.robot_protocols import dtpm_commands, paul_commands, trunk_plan
+from softenvs.hw.trunk import TrunkEmulatedRig
 from softenvs.robots.paul_segment.logfile import load_paul_log
 from softenvs.robots.scissor_dtpm.logfile import load_scissor_log
 from softenvs.robots.trunk_arm.logfile import load_trunk_log
@@ -98,7 +98,7 @@ def test_ctrl_c_during_seed001_vents_the_bladders_and_closes_the_log(tmp_path):
     with PaulEmulatedRig(_rig(tmp_path, "paul", "paul2024.yaml", _paul_doc)) as emu:
         rig = emu.write_rig(tmp_path / "paul-emulated.yaml")
         out = tmp_path / "interrupted.csv"
-        proc = subprocess.Popen([sys.executable, "-m", "hw_bridge.cli", "protocol", "seed001", "--rig", str(rig),
+        proc = subprocess.Popen([sys.executable, "-m", "softenvs.hw.cli", "protocol", "seed001", "--rig", str(rig),
                                  "--out", str(out), "--commands", "20", "--settle", "0.3"],
                                 cwd=ROOT, stderr=subprocess.PIPE, text=True)
         try:
@@ -238,7 +238,7 @@ def test_sigkill_of_a_trunk_protocol_leaves_a_loadable_log_and_the_firmware_vent
     with TrunkEmulatedRig(_rig(tmp_path, "trunk", "truby2020.yaml", lambda d: _trunk_doc(d, 300))) as emu:
         rig = emu.write_rig(tmp_path / "trunk-emulated.yaml")
         out = tmp_path / "killed.csv"
-        proc = subprocess.Popen([sys.executable, "-m", "hw_bridge.cli", "protocol", "seed003", "--rig", str(rig),
+        proc = subprocess.Popen([sys.executable, "-m", "softenvs.hw.cli", "protocol", "seed003", "--rig", str(rig),
                                  "--out", str(out), "--motif", "random", "--settle", "0.1", "--sample-period",
                                  "0.05"], cwd=ROOT, stderr=subprocess.DEVNULL)
         try:

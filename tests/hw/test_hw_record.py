@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from hw_bridge.record import Recorder, RecordError, TableRecorder
+from softenvs.hw.record import Recorder, RecordError, TableRecorder
 from softenvs.logs import load_log
 
 from .hw_helpers import wait_until
@@ -65,7 +65,7 @@ def test_recorder_never_overwrites_and_refuses_bad_samples(tmp_path):
 _WRITER = textwrap.dedent("""
     import sys, time
     import numpy as np
-    from hw_bridge.record import Recorder
+    from softenvs.hw.record import Recorder
     rec = Recorder(sys.argv[1], 6, ["proximal_tip", "distal_tip"], {"env": "SoftPneumatic2Seg-v0"})
     k = 0
     while True:
@@ -98,7 +98,7 @@ def test_sigkill_loses_at_most_the_row_in_flight(tmp_path):
 def test_sigkill_of_a_recording_protocol_leaves_a_loadable_log_and_the_firmware_vents(emulated_rig, tmp_path):
     emu, rig = emulated_rig(emulate={"watchdog_ms": 300})
     out = tmp_path / "protocol.csv"
-    proc = subprocess.Popen([sys.executable, "-m", "hw_bridge.cli", "protocol", "seed000", "--rig", str(rig),
+    proc = subprocess.Popen([sys.executable, "-m", "softenvs.hw.cli", "protocol", "seed000", "--rig", str(rig),
                              "--out", str(out), "--commands", "500", "--settle", "0.03"],
                             cwd=ROOT, stderr=subprocess.DEVNULL)
     try:

@@ -13,17 +13,17 @@ import numpy as np
 import pytest
 import serial
 
-from hw_bridge import protocol
-from hw_bridge.emulators import RegulatorEmulator
-from hw_bridge.errors import (
+from softenvs.hw import protocol
+from softenvs.hw.emulators import RegulatorEmulator
+from softenvs.hw.errors import (
     DeviceDisconnected,
     DeviceMismatch,
     DeviceProtocolError,
     DeviceTimeout,
     EStopLatched,
 )
-from hw_bridge.regulator import RegulatorDriver
-from hw_bridge.safety import ClampWarning, CommandError, Limits
+from softenvs.hw.regulator import RegulatorDriver
+from softenvs.hw.safety import ClampWarning, CommandError, Limits
 from .hw_helpers import FAST_TIMEOUT_S, SAFE_TIMEOUT_S, wait_until
 
 

@@ -7,9 +7,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from hw_bridge.backend import HardwareBackend, robot_for_rig
-from hw_bridge.errors import RigError
-from hw_bridge.rig import load_rig, rig_from_mapping
+from softenvs.hw.backend import HardwareBackend, robot_for_rig
+from softenvs.hw.errors import RigError
+from softenvs.hw.rig import load_rig, rig_from_mapping
 from softenvs.robots.pneumatic import spec as pspec
 
 from .hw_helpers import rig_doc, write_yaml

@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from hw_bridge.safety import ClampWarning, CommandError, Limits, LimitsError, clamp_command, to_wire_mbar
+from softenvs.hw.safety import ClampWarning, CommandError, Limits, LimitsError, clamp_command, to_wire_mbar
 
 RIGS = Path(__file__).resolve().parents[2] / "hw_bridge" / "rigs"
 

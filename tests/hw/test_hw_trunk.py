@@ -17,9 +17,9 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
 
-from hw_bridge.errors import DeviceTimeout, HardwareError, RigError, SensorMissing
-from hw_bridge.safety import ClampWarning, CommandError
-from hw_bridge.trunk import Manifold, TrunkEmulatedRig, TrunkHardwareBackend, load_trunk_rig, make_trunk_env
+from softenvs.hw.errors import DeviceTimeout, HardwareError, RigError, SensorMissing
+from softenvs.hw.safety import ClampWarning, CommandError
+from softenvs.hw.trunk import Manifold, TrunkEmulatedRig, TrunkHardwareBackend, load_trunk_rig, make_trunk_env
 
 from .hw_helpers import wait_until
 
@@ -258,7 +258,7 @@ def test_emulate_cli_serves_a_trunk_rig(tmp_path):
     src = tmp_path / "trunk.yaml"
     src.write_text(yaml.safe_dump(_doc()))
     rig, received = tmp_path / "trunk-emu.yaml", tmp_path / "rx.jsonl"
-    proc = subprocess.Popen([sys.executable, "-m", "hw_bridge.cli", "emulate", str(src), "--write-rig", str(rig),
+    proc = subprocess.Popen([sys.executable, "-m", "softenvs.hw.cli", "emulate", str(src), "--write-rig", str(rig),
                              "--log-received", str(received), "--duration", "30"],
                             cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:

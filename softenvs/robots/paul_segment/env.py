@@ -102,7 +102,7 @@ class PaulSegmentEnv(SoftRobotEnv):
             robot, make = env_setup(model, PaulAdapter(robot), effects, backend)
             effects = None
         sim, hw = select_backend(backend, rig, effects, robot, make,
-                                 "hw_bridge.paul:PaulHardwareBackend")
+                                 "softenvs.hw.paul:PaulHardwareBackend")
         super().__init__(sim, step_mode, settle_time, control_period, render_mode,
                          invalid_action=invalid_action)
         self.robot = robot

@@ -94,7 +94,7 @@ class SoftPneumaticEnv(SoftRobotEnv):
             effects = merged
         robot = _robot_for(n_segments, n_links, robot)
         if backend == "hardware":
-            from hw_bridge.backend import HardwareBackend  # the real devices (see hw_bridge/)
+            from softenvs.hw.backend import HardwareBackend  # the real devices (see hw_bridge/)
 
             sim = HardwareBackend.from_rig(rig, robot)
             noise = False  # measured poses already carry the tracker's noise

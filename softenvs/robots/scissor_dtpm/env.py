@@ -88,7 +88,7 @@ class ScissorDTPMEnv(SoftRobotEnv):
         effs = parse_effects(effects, robot)
         sim, hw = select_backend(backend, rig, effects, robot,
                                  make or (lambda: ScissorSim(robot, effs, Measurement())),
-                                 "hw_bridge.dtpm:DtpmHardwareBackend")
+                                 "softenvs.hw.dtpm:DtpmHardwareBackend")
         super().__init__(sim, step_mode, settle_time, control_period, render_mode,
                          invalid_action=invalid_action)
         self.robot = robot

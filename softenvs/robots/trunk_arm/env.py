@@ -88,7 +88,7 @@ class TrunkArmEnv(SoftRobotEnv):
             robot, make = env_setup(model, TrunkAdapter(robot), effects, backend)
             effects = None
         sim, hw = select_backend(backend, rig, effects, robot, make,
-                                 "hw_bridge.trunk:TrunkHardwareBackend")
+                                 "softenvs.hw.trunk:TrunkHardwareBackend")
         super().__init__(sim, step_mode, settle_time, control_period, render_mode,
                          invalid_action=invalid_action)
         self.robot = robot

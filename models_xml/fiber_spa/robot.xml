@@ -5,9 +5,11 @@
     <flag contact="disable"/>
   </option>
 
+  <size nkey="1"/>
+
   <default>
     <default class="visual">
-      <geom contype="0" conaffinity="0" group="1"/>
+      <geom contype="0" conaffinity="0" group="1" mass="0" density="0"/>
     </default>
   </default>
 
@@ -108,4 +110,8 @@
     <framepos objtype="site" objname="seg1_tip" reftype="site" refname="base_sensor" name="seg1_tip_pos"/>
     <framequat objtype="site" objname="seg1_tip" reftype="site" refname="base_sensor" name="seg1_tip_quat"/>
   </sensor>
+
+  <keyframe>
+    <key name="home"/>
+  </keyframe>
 </mujoco>

@@ -5,9 +5,11 @@
     <flag contact="disable"/>
   </option>
 
+  <size nkey="1"/>
+
   <default>
     <default class="visual">
-      <geom contype="0" conaffinity="0" group="1"/>
+      <geom contype="0" conaffinity="0" group="1" mass="0" density="0"/>
     </default>
   </default>
 
@@ -231,4 +233,8 @@
 
     <tendonpos tendon="sensor3" name="sensor3_length"/>
   </sensor>
+
+  <keyframe>
+    <key name="home" qpos="2.85308e-05 0 0 2.44433e-05 0 0 2.03557e-05 0 0 1.62683e-05 0 0 1.21808e-05 0 0 8.09325e-06 0 0"/>
+  </keyframe>
 </mujoco>

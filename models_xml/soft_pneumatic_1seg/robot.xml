@@ -5,9 +5,11 @@
     <flag contact="disable"/>
   </option>
 
+  <size nkey="1"/>
+
   <default>
     <default class="visual">
-      <geom contype="0" conaffinity="0" group="1"/>
+      <geom contype="0" conaffinity="0" group="1" mass="0" density="0"/>
     </default>
   </default>
 
@@ -103,4 +105,8 @@
     <framepos objtype="site" objname="seg1_tip" reftype="site" refname="base_sensor" name="seg1_tip_pos"/>
     <framequat objtype="site" objname="seg1_tip" reftype="site" refname="base_sensor" name="seg1_tip_quat"/>
   </sensor>
+
+  <keyframe>
+    <key name="home" qpos="0 0.00696562 0.00485543 0 0 0.00309702 0.00169035 0 0 0.000635376"/>
+  </keyframe>
 </mujoco>

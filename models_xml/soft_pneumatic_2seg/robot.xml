@@ -5,9 +5,11 @@
     <flag contact="disable"/>
   </option>
 
+  <size nkey="1"/>
+
   <default>
     <default class="visual">
-      <geom contype="0" conaffinity="0" group="1"/>
+      <geom contype="0" conaffinity="0" group="1" mass="0" density="0"/>
     </default>
   </default>
 
@@ -178,4 +180,8 @@
     <framepos objtype="site" objname="seg2_tip" reftype="site" refname="base_sensor" name="seg2_tip_pos"/>
     <framequat objtype="site" objname="seg2_tip" reftype="site" refname="base_sensor" name="seg2_tip_quat"/>
   </sensor>
+
+  <keyframe>
+    <key name="home" qpos="0 0.0277838 0.0232134 0 0 0.0189984 0.0151391 0 0 0.0116348 0 0.00692488 0.00482598 0 0 0.00307779 0.00167971 0 0 0.000631352"/>
+  </keyframe>
 </mujoco>

@@ -5,9 +5,11 @@
     <flag contact="disable"/>
   </option>
 
+  <size nkey="1"/>
+
   <default>
     <default class="visual">
-      <geom contype="0" conaffinity="0" group="1"/>
+      <geom contype="0" conaffinity="0" group="1" mass="0" density="0"/>
     </default>
   </default>
 
@@ -493,4 +495,8 @@
 
     <tendonpos tendon="strip12" name="strip12_length"/>
   </sensor>
+
+  <keyframe>
+    <key name="home" qpos="0.000148156 0 0 0.000134391 0 0 0.000120625 0 0 0.000106859 0 0 9.6059e-05 0 0 8.46824e-05 0 0 7.33058e-05 0 0 6.19293e-05 0 0 4.65039e-05 0 0 3.72889e-05 0 0 2.80739e-05 0 0 1.88589e-05 0 0"/>
+  </keyframe>
 </mujoco>

@@ -67,3 +67,32 @@ def new_spec(name: str, timestep: float):
     vis.geom.density = 0
     vis.geom.mass = 0
     return spec, vis
+
+
+def add_home(spec, ctrl=None, settle_s: float = 3.0):
+    """Add the Menagerie ``home`` keyframe to ``spec``: the pose the robot rests in under gravity
+    at the neutral command ``ctrl`` (actuator units; default zeros clipped to each ctrlrange).
+
+    A model without equality constraints is solved as a static equilibrium of its own forces
+    (:class:`~softenvs.sim.statics.StaticSolver`: springs, actuators, gravity balance); one with
+    closed loops (the DTPM's scissors) is time-stepped for ``settle_s`` seconds from ``qpos0``.
+    Returns the spec (the key is part of what ``to_xml`` writes)."""
+    import mujoco
+    import numpy as np
+
+    from ..sim.statics import StaticSolver
+
+    m = spec.compile()
+    d = mujoco.MjData(m)
+    lo, hi = m.actuator_ctrlrange[:, 0], m.actuator_ctrlrange[:, 1]
+    limited = m.actuator_ctrllimited.astype(bool)
+    c = np.zeros(m.nu) if ctrl is None else np.asarray(ctrl, float)
+    d.ctrl[:] = np.where(limited, np.clip(c, lo, hi), c)
+    if m.neq == 0 and m.nq == m.nv:
+        qpos = StaticSolver(m, d).solve(m.qpos0.copy())
+    else:
+        for _ in range(int(round(settle_s / m.opt.timestep))):
+            mujoco.mj_step(m, d)
+        qpos = d.qpos.copy()
+    spec.add_key(name="home", qpos=np.round(qpos, 12), ctrl=d.ctrl.copy())
+    return spec

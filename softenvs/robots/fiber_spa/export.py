@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from ..menagerie import ROOT, main, scene_xml, write_folder
+from ..menagerie import ROOT, add_home, main, scene_xml, write_folder
 from ..pneumatic import spec as pspec
 from . import spec as fspec
 
@@ -22,7 +22,7 @@ SCENE = scene_xml('fiber_spa', '0.05 -0.3 0.3|-0.1 1 -1', '0.3 0.3 0.01', '-0.08
 
 def robot_xml(robot=None) -> str:
     robot = robot if robot is not None else fspec.fiber_spa_robot()
-    return pspec.build_spec(robot, exported=True, scene=False).to_xml()
+    return add_home(pspec.build_spec(robot, exported=True, scene=False)).to_xml()
 
 
 def write(root: Path = ROOT) -> list[Path]:

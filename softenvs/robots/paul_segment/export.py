@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from ..menagerie import ROOT, main, scene_xml, write_folder
+from ..menagerie import ROOT, add_home, main, scene_xml, write_folder
 from . import spec as pspec
 
 NAME = "paul_segment"
@@ -18,7 +18,7 @@ SCENE = scene_xml('paul_segment', '0.1 -0.6 0.9|-0.1 0.6 -0.8', '0.5 0.5 0.01', 
 
 
 def robot_xml(robot: pspec.RobotSpec | None = None) -> str:
-    return pspec.build_spec(robot or pspec.RobotSpec(), exported=True, scene=False).to_xml()
+    return add_home(pspec.build_spec(robot or pspec.RobotSpec(), exported=True, scene=False)).to_xml()
 
 
 def write(root: Path = ROOT) -> list[Path]:

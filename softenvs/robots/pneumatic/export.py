@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from ..menagerie import ROOT, main, scene_xml, write_folder
+from ..menagerie import ROOT, add_home, main, scene_xml, write_folder
 from . import spec as pspec
 
 
@@ -20,7 +20,7 @@ def robots() -> dict[str, pspec.RobotSpec]:
 
 
 def robot_xml(robot: pspec.RobotSpec) -> str:
-    return pspec.build_spec(robot, exported=True, scene=False).to_xml()
+    return add_home(pspec.build_spec(robot, exported=True, scene=False)).to_xml()
 
 
 def write(root: Path = ROOT) -> list[Path]:

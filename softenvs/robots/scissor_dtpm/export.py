@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from ..menagerie import ROOT, main, scene_xml, write_folder
+from ..menagerie import ROOT, add_home, main, scene_xml, write_folder
 from . import spec as dspec
 
 NAME = "scissor_dtpm"
@@ -18,7 +18,9 @@ SCENE = scene_xml('scissor_dtpm', '0.1 -2 2.5|0 0.6 -0.8', '2 2 0.01', '-0.05', 
 
 
 def robot_xml(robot: dspec.RobotSpec | None = None) -> str:
-    return dspec.build_spec(robot or dspec.RobotSpec(), exported=True, scene=False).to_xml()
+    robot = robot or dspec.RobotSpec()
+    # home: the servos at theta_ref (the reset pose), at rest under gravity
+    return add_home(dspec.build_spec(robot, exported=True, scene=False), robot.theta_ref).to_xml()
 
 
 def write(root: Path = ROOT) -> list[Path]:

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from ..menagerie import ROOT, main, scene_xml, write_folder
+from ..menagerie import ROOT, add_home, main, scene_xml, write_folder
 from . import spec as tspec
 
 NAME = "trunk_arm"
@@ -18,7 +18,7 @@ SCENE = scene_xml('trunk_arm', '0.3 -0.6 0.9|-0.3 0.6 -0.9', '0.6 0.6 0.01', '0'
 
 
 def robot_xml(robot: tspec.RobotSpec | None = None) -> str:
-    return tspec.build_spec(robot or tspec.RobotSpec(), exported=True, scene=False).to_xml()
+    return add_home(tspec.build_spec(robot or tspec.RobotSpec(), exported=True, scene=False)).to_xml()
 
 
 def write(root: Path = ROOT) -> list[Path]:

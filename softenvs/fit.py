@@ -44,27 +44,32 @@ GRIDS = {
 
 @dataclass
 class NominalParam:
+    """A nominal parameter: name, unit, bounds, meaning, and ``channels``: the command columns it
+    acts through (softenvs.logcheck: they must move for a log to identify it; None: all)."""
+
     name: str
     unit: str
     lo: float
     hi: float
     doc: str
+    channels: tuple[int, ...] | None = None
 
 
 def nominal_params(robot) -> list[NominalParam]:
     out = []
+    seg = [tuple(range(3 * i, 3 * i + 3)) for i in range(robot.n_segments)]  # its 3 chambers
     for i in range(robot.n_segments):
         out.append(NominalParam(f"EI_scale_{i + 1}", "1", 0.2, 5.0,
-                                f"segment {i + 1} bending stiffness / RobotSpec EI"))
+                                f"segment {i + 1} bending stiffness / RobotSpec EI", seg[i]))
         out.append(NominalParam(f"gain_scale_{i + 1}", "1", 0.2, 5.0,
-                                f"segment {i + 1} chamber area / RobotSpec area"))
+                                f"segment {i + 1} chamber area / RobotSpec area", seg[i]))
         out.append(NominalParam(f"length_scale_{i + 1}", "1", 0.7, 1.4,
-                                f"segment {i + 1} length / RobotSpec length"))
+                                f"segment {i + 1} length / RobotSpec length", seg[i]))
     out.append(NominalParam("connector_scale", "1", 0.3, 3.0,
                             "tip-sensor offset beyond each segment / RobotSpec connector_length"))
     for i in range(1, robot.n_segments):
         out.append(NominalParam(f"chamber_angle_{i + 1}", "rad", -np.pi, np.pi,
-                                f"segment {i + 1} chamber-1 angle relative to segment 1"))
+                                f"segment {i + 1} chamber-1 angle relative to segment 1", seg[i]))
     out.append(NominalParam("mount_roll", "rad", -np.pi, np.pi,
                             "rotation of the robot about its axis (gravity direction)"))
     return out
@@ -287,7 +292,7 @@ class Calibrator:
         return self._result(res, grid_choice, lay, lo, hi)
 
     def _result(self, res, grid_choice, lay, lo, hi) -> FitResult:
-        from mujoco.sysid import calculate_intervals
+        from .sysid_intervals import calculate_intervals
 
         x = res.x
         robot, effects, nominal = self.build(x, grid_choice)

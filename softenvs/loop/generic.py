@@ -68,7 +68,9 @@ from ..effects.base import Effect
 
 @dataclass(frozen=True)
 class NominalParam:
-    """A nominal-model parameter: name, unit, bounds [lo, hi], fit start and what it means."""
+    """A nominal-model parameter: name, unit, bounds [lo, hi], fit start, what it means, and
+    ``channels``: the command columns it acts through (softenvs.logcheck: they must move for a
+    log to identify it; None: all of them)."""
 
     name: str
     unit: str
@@ -76,6 +78,7 @@ class NominalParam:
     hi: float
     start: float
     doc: str
+    channels: tuple[int, ...] | None = None
 
 
 @dataclass(frozen=True)
@@ -184,6 +187,11 @@ class LoopAdapter(abc.ABC):
                 names[c] = (f"{g.name}{k // g.dim + 1}_{'xyz'[k % g.dim]}" if g.dim > 1
                             else f"{g.name}{k + 1}")
         return names
+
+    def command_range(self):
+        """The robot's physical command range (softenvs.logcheck.CommandRange, from its spec),
+        which every loop command checks a log's commands against before any fit."""
+        raise ValueError(f"{self.env_id}: the loop adapter states no command range")
 
     def check_log(self, log) -> None:
         """Raise ValueError (one line) if the log cannot be used with this adapter."""
@@ -457,7 +465,7 @@ def _result(prob, res, grid_choice, lo, hi, switch_info=None) -> CalibResult:
     err = pred - prob.meas
     train, held = prob.train, ~prob.train
     try:
-        from mujoco.sysid import calculate_intervals
+        from ..sysid_intervals import calculate_intervals
 
         _, ci = calculate_intervals([res.fun], res.jac)
         ci = np.asarray(ci, float)

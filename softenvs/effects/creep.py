@@ -10,6 +10,8 @@ cannot follow; hence a fast and a slow arm.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from .base import Effect, Param, register
@@ -39,7 +41,7 @@ class Creep(Effect):
         if dt <= 0:
             return
         for i, tau in enumerate((self["tau_s"], self["tau_slow_s"])):
-            e = np.exp(-dt / float(tau))
+            e = math.exp(-dt / float(tau))
             self._x[i] = u + (self._x[i] - u) * e
 
     def output(self, u):

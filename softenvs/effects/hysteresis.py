@@ -22,6 +22,8 @@ initial slope after a reversal that Bouc-Wen-like materials show). All are fitte
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from .base import Effect, Param, register
@@ -54,35 +56,48 @@ class Hysteresis(Effect):
 
     def reset(self, rng):
         ns = self.robot.n_segments
-        self._m = np.zeros((ns, self.n_plays, 2))  # vector play outputs, bar
-        self._c = np.zeros((3 * ns, self.n_plays))  # chamber play outputs, bar
-        self._frac = (np.arange(self.n_plays) + 1) / self.n_plays
+        self._m = [[[0.0, 0.0] for _ in range(self.n_plays)] for _ in range(ns)]  # plays, bar
+        self._c = [[0.0] * self.n_plays for _ in range(3 * ns)]  # chamber play outputs, bar
+        self._fracl = ((np.arange(self.n_plays) + 1) / self.n_plays).tolist()
         self._dirs = [self.robot.chamber_directions(s) for s in range(ns)]
+        self._Dl = np.array(self._dirs, float).tolist()  # (ns, 3, 2) chamber directions
 
     def on_apply(self, u):
-        u = np.array(u, float)
-        wc = np.repeat(self["chamber_width_bar"], 3) * self["chamber_width_scale"]
-        if np.any(wc > 0):  # scalar plays per chamber: y = clip(y, u - r, u + r)
-            r = wc[:, None] * self._frac[None, :]
-            self._c = np.clip(self._c, u[:, None] - r, u[:, None] + r)
-            a = np.repeat(self["chamber_share"], 3)
-            u = (1 - a) * u + a * self._c.mean(axis=1)
-        out = u.copy()
-        w = self["width_bar"]
-        for s, D in enumerate(self._dirs):
-            p = u[3 * s:3 * s + 3]
-            m = D.T @ p  # moment vector in bar units
-            acc = np.zeros(2)
-            for i in range(self.n_plays):
-                r = w[s] * (i + 1) / self.n_plays
-                diff = m - self._m[s, i]
-                n = np.hypot(diff[0], diff[1])
-                if n > r:
-                    self._m[s, i] += diff * (1 - r / n)
-                acc += self._m[s, i]
-            m_eff = acc / self.n_plays
-            out[3 * s:3 * s + 3] = p + (2.0 / 3.0) * D @ (m_eff - m)
-        return out
+        # plays in plain floats (a few dozen scalar operations: far cheaper than numpy's per-call
+        # cost on arrays this small)
+        out = np.asarray(u, float).tolist()
+        n = self.n_plays
+        wcs, scale = self["chamber_width_bar"].tolist(), self["chamber_width_scale"].tolist()
+        if any(w > 0 for w in wcs):  # scalar plays per chamber: y = clip(y, u - r, u + r)
+            share = self["chamber_share"].tolist()
+            for j, (x, ys) in enumerate(zip(out, self._c)):
+                wc, a = wcs[j // 3] * scale[j], share[j // 3]
+                acc = 0.0
+                for i in range(n):
+                    r = wc * self._fracl[i]
+                    y = min(max(ys[i], x - r), x + r)
+                    ys[i] = y
+                    acc += y
+                out[j] = (1 - a) * x + a * (acc / n)
+        for s, (w, plays, D) in enumerate(zip(self["width_bar"].tolist(), self._m, self._Dl)):
+            p = out[3 * s:3 * s + 3]
+            mx = D[0][0] * p[0] + D[1][0] * p[1] + D[2][0] * p[2]  # moment D^T p, bar units
+            my = D[0][1] * p[0] + D[1][1] * p[1] + D[2][1] * p[2]
+            ax = ay = 0.0
+            for i, pl in enumerate(plays):
+                r = w * (i + 1) / n
+                dx, dy = mx - pl[0], my - pl[1]
+                d = math.hypot(dx, dy)
+                if d > r:
+                    c = 1 - r / d
+                    pl[0] += dx * c
+                    pl[1] += dy * c
+                ax += pl[0]
+                ay += pl[1]
+            ex, ey = (2.0 / 3.0) * (ax / n - mx), (2.0 / 3.0) * (ay / n - my)
+            for j in range(3):  # p + (2/3) D (m_eff - m)
+                out[3 * s + j] = p[j] + (D[j][0] * ex + D[j][1] * ey)
+        return np.array(out)
 
     def state(self):
-        return {"play_moment_bar": self._m.mean(axis=1).tolist()}
+        return {"play_moment_bar": np.mean(self._m, axis=1).tolist()}

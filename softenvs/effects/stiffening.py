@@ -68,5 +68,6 @@ class Stiffening(Effect):
         seg = base["joint_segment"]
         pre = float(self["preload_bar"])
         ex = np.maximum(p - pre, 0.0) if pre > 0 else p
-        sums = np.array([np.sum(ex[3 * s:3 * s + 3]) for s in range(self.robot.n_segments)])
+        ns = self.robot.n_segments
+        sums = ex[:3 * ns].reshape(ns, 3).sum(axis=1)
         model.jnt_stiffness[:] = model.jnt_stiffness * self.factor(sums)[seg]

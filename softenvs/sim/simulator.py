@@ -200,8 +200,8 @@ class Simulator:
         Rb = d.site_xmat[self._base_site].reshape(3, 3)
         pb = d.site_xpos[self._base_site]
         p_r = (d.site_xpos[self.tip_sites] - pb) @ Rb  # rows: Rb.T @ (p - pb)
-        R_r = np.einsum("ji,njk->nik", Rb, d.site_xmat[self.tip_sites].reshape(-1, 3, 3))
-        return p_r @ self._R.T + self._t0, np.einsum("ij,njk->nik", self._R, R_r)
+        R_r = Rb.T @ d.site_xmat[self.tip_sites].reshape(-1, 3, 3)
+        return p_r @ self._R.T + self._t0, self._R @ R_r
 
     def tip_positions(self) -> np.ndarray:
         """Noise-free tip positions (n_tips, 3) m in the base sensor frame (mounting applied)."""
@@ -219,7 +219,12 @@ class Simulator:
         return pos
 
     def effect_states(self) -> dict:
-        return {e.name: e.state() for e in self.effects if e.state()}
+        out = {}
+        for e in self.effects:
+            s = e.state()
+            if s:
+                out[e.name] = s
+        return out
 
 
 __all__ = ["Simulator", "Measurement", "ORDER"]

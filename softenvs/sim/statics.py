@@ -52,6 +52,8 @@ class StaticSolver:
         self.max_substeps = max_substeps
         self._stiff_ref = None
         self._Hinv = None
+        self._k_inv = None  # stiffness the chord inverse was taken with
+        self.k_rtol = 0.02
         self._anchor = None  # last converged (q, tau, k): start of the load continuation
         self.iterations = 0  # Newton steps of the last solve (all sub-steps)
         self.linearisations = 0  # finite-difference Jacobians of the last solve
@@ -110,13 +112,19 @@ class StaticSolver:
             qq[i] += eps
             J[:, i] = (self.residual(qq, tau) - r0) / eps
         self._G = J + np.diag(self._k)
-        self._refresh(self._k)
+        self._refresh(self._k, force=True)
         self.linearisations += 1
 
-    def _refresh(self, k: np.ndarray) -> None:
-        """Chord inverse for joint stiffness k (per dof) and the kept gravity part."""
+    def _refresh(self, k: np.ndarray, force: bool = False) -> None:
+        """Joint stiffness k (per dof) of the residual, and the chord inverse for it and the kept
+        gravity part. The inverse is only a preconditioner: it is kept while no stiffness moved
+        by more than ``k_rtol`` since it was taken (drift and stiffening move k a little on
+        every solve), unless ``force``."""
         self._k = k
-        self._Hinv = np.linalg.inv(np.diag(k) - self._G)
+        if force or self._k_inv is None or np.any(np.abs(k - self._k_inv)
+                                                  > self.k_rtol * np.abs(self._k_inv)):
+            self._Hinv = np.linalg.inv(np.diag(k) - self._G)
+            self._k_inv = k.copy()
         kp = np.where(k > 0, k, 1.0)
         self._w = 1.0 / kp  # energy-norm weights of the residual
 

@@ -61,7 +61,30 @@ class ScissorSim:
         self._site = m.site("platform_center").id
         self._load_sensor = m.sensor("load_force").adr[0]
         self._by = {e.name: e for e in self.effects}
+        # dspec.rigid_qpos as a map: its hinge angles are affine in the servo turns (read once
+        # from it), its two platform slides follow the analytic midpoint
+        ref = np.array(self.robot.theta_ref, float)
+        self._rq0 = dspec.rigid_qpos(m, self.robot, ref)
+        self._rqA = np.stack([dspec.rigid_qpos(m, self.robot, ref + e) - self._rq0
+                              for e in np.eye(2)], axis=1)
+        self._slides = [(m.jnt_qposadr[j], 0 if m.joint(j).name.endswith("_x") else 1)
+                        for j in range(m.njnt) if m.jnt_type[j] == mujoco.mjtJoint.mjJNT_SLIDE]
+        for adr, _ in self._slides:
+            self._rqA[adr] = 0.0
+        r = self.robot
+        self._fk_ref = K.forward_kinematics(*ref, "center", l0=r.l0, l1=r.l1, n=r.n)
         self.reset()
+
+    def _rigid_qpos(self, theta) -> np.ndarray:
+        """dspec.rigid_qpos(model, robot, theta), without its per-call name lookups."""
+        theta = np.asarray(theta, float)
+        q = self._rq0 + self._rqA @ (theta - np.array(self.robot.theta_ref))
+        r = self.robot
+        dc = K.forward_kinematics(theta[0], theta[1], "center", l0=r.l0, l1=r.l1, n=r.n) \
+            - self._fk_ref
+        for adr, k in self._slides:
+            q[adr] = self._rq0[adr] + dc[k]
+        return q
 
     # ------------------------------------------------------------------ state
     def reset(self, rng: np.random.Generator | None = None, pwm=None) -> None:
@@ -106,7 +129,7 @@ class ScissorSim:
         # predictor: the rigid mechanism at the new targets. Carrying the last deformation over
         # to a distant configuration can start Newton next to a buckled equilibrium; from the
         # rigid pose it finds the loaded one that grows continuously from it.
-        self.q = dspec.rigid_qpos(self.model, self.robot, self.target)
+        self.q = self._rigid_qpos(self.target)
         self._q_theta = self.target.copy()
         clr = self._by.get("clearance")
         if clr is None:

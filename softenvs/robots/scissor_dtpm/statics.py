@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import mujoco
 import numpy as np
+import scipy.linalg
 
 from .spec import closure_pairs
 
@@ -41,6 +42,7 @@ class StaticSolver:
         self.tol_h, self.tol_f, self.max_iter = tol_h, tol_f, max_iter
         self.eps = 1.0 / closure_stiffness  # m/N
         self.max_step = 0.1  # rad per Newton step
+        self.contraction = 0.5  # chord steps must cut the scaled residual at least this much
         self.pairs = np.array(closure_pairs(model), dtype=int).reshape(-1, 2)
         self.rows = 2 * len(self.pairs)
         nv = model.nv
@@ -61,6 +63,20 @@ class StaticSolver:
         self._jp2 = np.zeros((3, nv))
         self._H = None
         self._H_free = None
+        # closure sites (s1 of every pair, then s2), the pair's x row, sign, tree root, and which
+        # dofs move each site (anc[j, s]: dof j's body is an ancestor of, or is, the site's body)
+        self._sites = np.r_[self.pairs[:, 0], self.pairs[:, 1]].astype(int)
+        self._row_x = np.tile(2 * np.arange(len(self.pairs)), 2)
+        self._sign = np.r_[np.ones(len(self.pairs)), -np.ones(len(self.pairs))]
+        self._site_root = model.body_rootid[model.site_bodyid[self._sites]]
+        self._anc = np.zeros((nv, len(self._sites)))
+        self._S = np.zeros((6, len(self._sites)))
+        for c, s in enumerate(self._sites):
+            b = model.site_bodyid[s]
+            while b > 0:
+                for j in range(model.body_dofadr[b], model.body_dofadr[b] + model.body_dofnum[b]):
+                    self._anc[j, c] = 1.0
+                b = model.body_parentid[b]
         self.iterations = 0
         self.lam = np.zeros(self.rows)
 
@@ -80,27 +96,53 @@ class StaticSolver:
         mujoco.mj_rne(m, d, 0, self._bias)  # gravity only at qvel = 0
         G = self._bias + self._k * (q - self._qs)
         G[self._servo_dof] += self._servo_kp * (q[self._servo_dof] - ctrl)
-        h = np.empty(self.rows)
+        n = len(self.pairs)
+        gap = d.site_xpos[self.pairs[:, 0]] - d.site_xpos[self.pairs[:, 1]]
+        h = gap[:, [0, 2]].reshape(-1)
+        # x and z rows of every site's point Jacobian from the dofs' motion axes (see
+        # grad_lagrangian): v + w x (p - c)
+        P = d.site_xpos[self._sites] - d.subtree_com[self._site_root]
+        w, v = d.cdof[:, :3], d.cdof[:, 3:]
+        jx = self._anc * (v[:, 0:1] + np.outer(w[:, 1], P[:, 2]) - np.outer(w[:, 2], P[:, 1]))
+        jz = self._anc * (v[:, 2:3] + np.outer(w[:, 0], P[:, 1]) - np.outer(w[:, 1], P[:, 0]))
         J = np.empty((self.rows, m.nv))
-        for i, (s1, s2) in enumerate(self.pairs):
-            mujoco.mj_jacSite(m, d, self._jp1, None, s1)
-            mujoco.mj_jacSite(m, d, self._jp2, None, s2)
-            gap = d.site_xpos[s1] - d.site_xpos[s2]
-            h[2 * i], h[2 * i + 1] = gap[0], gap[2]
-            J[2 * i] = self._jp1[0] - self._jp2[0]
-            J[2 * i + 1] = self._jp1[2] - self._jp2[2]
+        J[0::2] = (jx[:, :n] - jx[:, n:]).T
+        J[1::2] = (jz[:, :n] - jz[:, n:]).T
         return G, h, J
 
+    def grad_lagrangian(self, q: np.ndarray, ctrl: np.ndarray, lam: np.ndarray) -> np.ndarray:
+        """G + J^T lambda at q (what ``evaluate`` gives), with the closure forces applied at the
+        sites by ``mj_applyFT`` instead of building J: the cheap function the Hessian needs."""
+        m, d = self.m, self.d
+        d.qpos[:] = q
+        mujoco.mj_kinematics(m, d)
+        mujoco.mj_comPos(m, d)
+        mujoco.mj_rne(m, d, 0, self._bias)
+        G = self._bias + self._k * (q - self._qs)
+        G[self._servo_dof] += self._servo_kp * (q[self._servo_dof] - ctrl)
+        # sum over closure sites of jac_s^T f_s, f = +-(lam_x, 0, lam_z): with the dofs' motion
+        # axes cdof = (w, v) about their tree's subtree_com c, jac_s[:, j] = anc[j, s] (v_j +
+        # w_j x (p_s - c)), so jac_s^T f = anc * (v . f + w . ((p_s - c) x f))
+        fx = self._sign * lam[self._row_x]
+        fz = self._sign * lam[self._row_x + 1]
+        P = d.site_xpos[self._sites] - d.subtree_com[self._site_root]
+        S = self._S  # rows: (p - c) x f (f_y = 0), then f
+        S[0] = P[:, 1] * fz
+        S[1] = P[:, 2] * fx - P[:, 0] * fz
+        S[2] = -P[:, 1] * fx
+        S[3] = fx
+        S[5] = fz
+        return G + (self._anc * (d.cdof @ S)).sum(axis=1)
+
     def _hessian(self, q, ctrl, lam, free):
-        G0, _, J0 = self.evaluate(q, ctrl)
-        r0 = G0 + J0.T @ lam
+        r0 = self.grad_lagrangian(q, ctrl, lam)
         H = np.empty((len(free), len(free)))
         eps = 1e-7
+        qq = q.copy()
         for c, j in enumerate(free):
-            qq = q.copy()
-            qq[j] += eps
-            G, _, J = self.evaluate(qq, ctrl)
-            H[:, c] = ((G + J.T @ lam) - r0)[free] / eps
+            qq[j] = q[j] + eps
+            H[:, c] = (self.grad_lagrangian(qq, ctrl, lam) - r0)[free] / eps
+            qq[j] = q[j]
         return 0.5 * (H + H.T)
 
     def solve(self, q0: np.ndarray, ctrl: np.ndarray, fixed: dict[int, float] | None = None):
@@ -138,37 +180,48 @@ class StaticSolver:
         nf = len(free)
         n_refresh = 0
         max_step = self.max_step if max_step is None else max_step
+        prev = np.inf  # scaled residual before the last step
+        kkt = None  # factorised KKT matrix (H and J of some earlier iterate: a chord)
+        j_fresh = -2  # iterate whose J the factorisation holds
+        pairs = self.pairs
         for it in range(self.max_iter if max_iter is None else max_iter):
-            G, h, J = self.evaluate(q, ctrl)
-            Jf = J[:, free]
-            rf = G[free] + Jf.T @ lam
-            if np.abs(h - self.eps * lam).max() < self.tol_h and np.abs(rf).max() < self.tol_f:
+            r = self.grad_lagrangian(q, ctrl, lam)  # G + J^T lam, and the kinematics of q
+            gap = self.d.site_xpos[pairs[:, 0]] - self.d.site_xpos[pairs[:, 1]]
+            ch = gap[:, [0, 2]].reshape(-1) - self.eps * lam  # closure residual h - lam / k_c
+            rf = r[free]
+            eh, ef = np.abs(ch).max(), np.abs(rf).max()
+            if eh < self.tol_h and ef < self.tol_f:
                 break
-            A = np.zeros((nf + self.rows, nf + self.rows))
-            A[:nf, :nf] = self._H
-            A[:nf, nf:] = Jf.T
-            A[nf:, :nf] = Jf
-            A[nf:, nf:] = -self.eps * np.eye(self.rows)
-            rhs = np.concatenate([-G[free], -h])
-            try:
-                x = np.linalg.solve(A, rhs)
-            except np.linalg.LinAlgError:
-                x = np.linalg.lstsq(A, rhs, rcond=None)[0]
-            dq = x[:nf]
+            res = max(eh / self.tol_h, ef / self.tol_f)
+            if kkt is None or res > self.contraction * prev:  # the chord stalls: re-linearise
+                # J first (one evaluation); the Hessian too where a step of a fresh J stalled
+                if self._H is None or j_fresh == it - 1:
+                    self._H = self._hessian(q, ctrl, lam, free)
+                    n_refresh += 1
+                j_fresh = it
+                _, _, J = self.evaluate(q, ctrl)
+                A = np.zeros((nf + self.rows, nf + self.rows))
+                A[:nf, :nf] = self._H
+                A[:nf, nf:] = J[:, free].T
+                A[nf:, :nf] = J[:, free]
+                A[nf:, nf:] = -self.eps * np.eye(self.rows)
+                kkt = scipy.linalg.lu_factor(A, check_finite=False)
+                if not np.all(np.isfinite(kkt[0])) or np.min(np.abs(np.diag(kkt[0]))) == 0.0:
+                    kkt = None
+            prev = res
+            rhs = -np.concatenate([rf, ch])
+            x = scipy.linalg.lu_solve(kkt, rhs, check_finite=False) if kkt is not None \
+                else np.linalg.lstsq(A, rhs, rcond=None)[0]
+            dq, dlam = x[:nf], x[nf:]
             big = np.abs(dq).max()
             if big > max_step:  # long command jumps: limit the step, keep the direction
-                dq = dq * (max_step / big)
-                lam = lam + (x[nf:] - lam) * (max_step / big)
-            else:
-                lam = x[nf:]
+                dq, dlam = dq * (max_step / big), dlam * (max_step / big)
+            lam = lam + dlam
             q[free] += dq
-            if np.abs(x[:nf]).max() > 1e-3 or it >= 4:  # far from the solution: full Newton
-                self._H = self._hessian(q, ctrl, lam, free)
-                n_refresh += 1
         else:
             raise RuntimeError("static equilibrium did not converge (configuration near a "
                                "singularity or a load beyond the servos)")
         self.iterations = it
         self.lam = lam
-        hold = (G + J.T @ lam)[fdofs] if len(fdofs) else np.zeros(0)
+        hold = r[fdofs] if len(fdofs) else np.zeros(0)
         return q, hold

@@ -9,10 +9,12 @@ closure forces lambda of the ``connect`` loops. Equations (zero velocity, no con
 
 with G = dV/dq the gradient of the potential: gravity (MuJoCo's RNE bias at rest, ``mj_rne``),
 joint springs (flex hinges of ``compliance``) and the servos' position loops kp (q - ctrl).
-h and J come from the closure sites (``mj_jacSite``). Each iteration solves the KKT system
-[[H, J_f^T], [J_f, 0]] [dq; lambda] = [-G_f; -h]; H, the Hessian of the Lagrangian, is taken by
-finite differences of MuJoCo's forces, refreshed after every step larger than 1e-3 rad (full
-Newton far from the solution) and reused otherwise (chord Newton on small command changes).
+h and J come from the closure sites (point Jacobians from MuJoCo's dof axes ``cdof``). Each
+iteration solves the KKT system [[H, J_f^T], [J_f, -1/k_c]] [dq; dlambda] = -[r_f; h - lambda/k_c]
+on the exact residuals; H, the Hessian of the Lagrangian, is taken by finite differences of
+MuJoCo's forces. The factorised KKT matrix is a chord, reused across iterations and commands: J is
+refreshed when a step cuts the scaled residual by less than half, H too when a step with a fresh
+J does.
 
 Why k_c (default 1e9 N/m: pins and links far stiffer than anything else here, gaps of
 nanometres under the mechanism's loads) and not exact closures: the intermediate link C1C2 is

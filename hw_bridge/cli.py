@@ -1,7 +1,7 @@
 """``softenvs-hw``: emulate a rig on pseudo-terminals, or run a seed's protocol on a rig.
 
     softenvs-hw emulate RIG [--write-rig FILE] [--log-received FILE] [--duration S]
-    softenvs-hw protocol NAME --rig FILE --out LOG [--commands N] [--seed S] [--settle S]
+    softenvs-hw protocol NAME --rig FILE --out LOG [--force] [--commands N] [--seed S] [--settle S]
                          [--cycles N] [--preload BAR] [--sample-period S]
                          [--loads G,G,...] [--load-tolerance-g G] [--sampling KIND] [--motif NAME]
 
@@ -15,7 +15,8 @@ whose ``env`` is TrunkArm-v0, ScissorDTPM-v0 or PaulSegment-v0 is served by the 
 each held ``--settle`` s, default the rig's ``settle.hold_s``) or ``seed004`` (alias ``sweep``:
 per chamber ``--cycles`` ascending/descending sweeps from ``--preload`` bar to the rig's maximum
 in regulator-resolution steps, or over N levels with ``--commands N``) and records every sample to
-the canonical log LOG (crash-safe; an existing LOG is never overwritten): the rest reading after
+the canonical log LOG (crash-safe; checked before the rig is touched: an existing LOG is refused
+unless ``--force``, as is LOG equal to the rig file or in a missing directory): the rest reading after
 the reset, one reading at the end of each hold and, with ``--sample-period``, readings during it.
 On the other seeds' rigs (``softenvs.hw.robot_protocols``; logs in the robot's own format):
 ``seed001`` (alias ``paul``, a PaulSegment-v0 rig: N (500) unique inflation-time points, each after a
@@ -28,7 +29,8 @@ extension or mixed (default), the motifs' own holds unless ``--settle``, sampled
 ``--sample-period`` (0.5 s); ``--commands N`` truncates to N holds).
 
 Exit codes: 0 done, 1 hardware failure, 2 bad input (one-line error, no traceback), 130
-interrupted. Ctrl-C and SIGTERM put the rig in its safe state before exiting (regulators, PAUL
+interrupted, 70 internal error (one line naming the crash log that holds the traceback,
+softenvs.crash). Ctrl-C and SIGTERM put the rig in its safe state before exiting (regulators, PAUL
 bladders and the trunk's manifold vented; the DTPM servos hold) and close the log.
 """
 
@@ -98,6 +100,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("name", help="seed000 (random), seed001 (paul), seed002 (dtpm), seed003 (trunk) or seed004 (sweep)")
     p.add_argument("--rig", required=True, help="rig file (YAML)")
     p.add_argument("--out", required=True, help="canonical log to write (.csv + .json sidecar)")
+    p.add_argument("--force", action="store_true", help="overwrite existing output files")
     p.add_argument("--commands", type=_positive(int), default=None,
                    help="seed000: number of commands (500); seed004: pressure levels per ascent; "
                         "seed001: points (500); seed002: commands (300); seed003: holds (one pass)")
@@ -177,7 +180,6 @@ def cmd_emulate(a) -> int:
 def cmd_protocol(a) -> int:
     from .backend import HardwareBackend, robot_for_rig
     from .experiment import SEED004_PRELOAD_BAR, random_commands, run_protocol, sweep_commands
-    from .record import RecordError
     from .rig import RecordConfig, load_rig
 
     name = PROTOCOLS.get(a.name.lower())
@@ -189,11 +191,8 @@ def cmd_protocol(a) -> int:
     if name in ("seed001", "seed002", "seed003"):
         return _robot_protocol(a, name)
     _check_rig_kind(a.rig, name)
+    csv_path = _check_out(a)
     rig = load_rig(a.rig)
-    out = Path(a.out)
-    csv_path = out if out.suffix == ".csv" else out.with_suffix(".csv")
-    if csv_path.exists():
-        raise RecordError(f"{csv_path} exists already; choose another --out (recordings are never overwritten)")
     hold = a.settle if a.settle is not None else rig.settle.hold_s
     if name == "seed000" and a.preload is not None:
         raise UsageError("--preload applies to seed004 only")
@@ -214,7 +213,8 @@ def cmd_protocol(a) -> int:
     period = a.sample_period if a.sample_period is not None else (rig.record.sample_period_s if rig.record else None)
     rig = dataclasses.replace(rig, record=RecordConfig(csv_path, period))
     backend = HardwareBackend.from_rig(rig, robot, log_meta={"protocol": what, "hold_s": hold,
-                                                             "notes": "softenvs-hw protocol"})
+                                                             "notes": "softenvs-hw protocol"},
+                                       overwrite_log=a.force)
     _say(f"{what}; hold {hold:g} s; about {len(U) * hold / 60:.1f} min; recording to {csv_path}")
     step = max(1, len(U) // 10)
 
@@ -243,6 +243,20 @@ _ONLY = {  # option -> the protocols it applies to
     "sample_period": ("seed000", "seed003", "seed004"), "seed": ("seed000", "seed001", "seed002", "seed003"),
 }
 _RIG_ENV = {"seed001": "PaulSegment-v0", "seed002": "ScissorDTPM-v0", "seed003": "TrunkArm-v0"}
+
+
+def _check_out(a) -> Path:
+    """The log ``--out`` names (``.csv`` added if missing), checked before the rig is touched: it
+    and its sidecar are not the rig file, not existing unless --force, in a writable directory."""
+    from softenvs.outputs import OutputError, log_outputs, plan_outputs
+
+    out = Path(a.out)
+    csv_path = out if out.suffix == ".csv" else out.with_suffix(".csv")
+    try:
+        plan_outputs(log_outputs("--out", csv_path), [a.rig], a.force)
+    except OutputError as exc:
+        raise UsageError(str(exc)) from None
+    return csv_path
 
 
 def _check_options(a, name: str) -> None:
@@ -286,14 +300,11 @@ def _confirm_on_stdin(n_blocks: int, tolerance_g: float):
 def _robot_protocol(a, name: str) -> int:
     """seed001/002/003 on a PAUL, DTPM or trunk rig, recorded in the robot's own log format."""
     from . import robot_protocols as rp
-    from .record import RecordError, TableRecorder
+    from .record import TableRecorder
 
     _check_rig_kind(a.rig, name)
     a.safe_state = {"seed001": "bladders vented", "seed002": "servos hold", "seed003": "manifold vented"}[name]
-    out = Path(a.out)
-    csv_path = out if out.suffix == ".csv" else out.with_suffix(".csv")
-    if csv_path.exists():
-        raise RecordError(f"{csv_path} exists already; choose another --out (recordings are never overwritten)")
+    csv_path = _check_out(a)
     source = f"softenvs-hw protocol {name}"
     if name == "seed001":
         from softenvs.robots.paul_segment.synth import UNITS
@@ -368,7 +379,7 @@ def _robot_protocol(a, name: str) -> int:
     completed = False
     rec = None
     try:
-        rec = TableRecorder(csv_path, columns, meta)
+        rec = TableRecorder(csv_path, columns, meta, overwrite=a.force)
         _say(f"{what}; about {total_s / 60:.1f} min; recording to {csv_path}")
         step = [0]
 
@@ -405,6 +416,7 @@ def _sigterm(signum, frame):
 
 def main(argv=None) -> int:
     """Entry point of ``softenvs-hw``; returns the exit code (see the module docstring)."""
+    from softenvs.crash import EXPECTED, expected_message, report_unexpected
     from softenvs.logs import LogError
 
     from .errors import HardwareError, RigError
@@ -434,6 +446,11 @@ def main(argv=None) -> int:
     except HardwareError as exc:
         _say(f"hardware error: {str(exc).splitlines()[0]}")
         return 1
+    except EXPECTED as exc:  # bad input of any other kind (softenvs.crash): one line
+        _say(f"error: {expected_message(exc)}")
+        return 2
+    except Exception as exc:  # noqa: BLE001 - one line; the traceback goes to a crash log
+        return report_unexpected(PROG, exc, argv)
     finally:
         if previous is not None:
             signal.signal(signal.SIGTERM, previous)

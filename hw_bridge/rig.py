@@ -32,6 +32,9 @@ ROLES = {1: ("distal_tip",), 2: ("proximal_tip", "distal_tip")}
 
 _HANDLE_RE = re.compile(r"[0-9A-Fa-f]{2}\Z")
 
+MAX_DURATION_S = 3600.0
+"""Upper bound of every duration in a rig file (s): a wait, timeout or period past an hour is a typo."""
+
 
 @dataclass(frozen=True)
 class RegulatorLink:
@@ -167,7 +170,10 @@ class _Section:
     def get(self, key: str, default: Any = None) -> Any:
         return self.d.get(key, default)
 
-    def number(self, key: str, default: float, *, positive: bool = True, minimum: float | None = None) -> float:
+    def number(self, key: str, default: float, *, positive: bool = True, minimum: float | None = None,
+               maximum: float | None = None) -> float:
+        """A finite number; ``positive`` (> 0) or >= ``minimum``; <= ``maximum``, which for a
+        duration (a key ending in ``_s``) defaults to MAX_DURATION_S so no wait is unbounded."""
         v = self.d.get(key, default)
         if isinstance(v, bool) or not isinstance(v, numbers.Real) or not math.isfinite(float(v)):
             self.fail(f"must be a finite number, got {v!r}", key)
@@ -176,6 +182,10 @@ class _Section:
             self.fail(f"must be positive, got {v:g}", key)
         if minimum is not None and v < minimum:
             self.fail(f"must be at least {minimum:g}, got {v:g}", key)
+        if maximum is None and key.endswith("_s"):
+            maximum = MAX_DURATION_S
+        if maximum is not None and v > maximum:
+            self.fail(f"must be at most {maximum:g}, got {v:g}", key)
         return v
 
     def integer(self, key: str, default: int, minimum: int = 0) -> int:
@@ -315,9 +325,12 @@ def load_rig(path: str | Path) -> Rig:
     """Read and check a YAML rig file; :class:`RigError` (one line, naming the file) if it cannot be used."""
     path = Path(path)
     try:
-        text = path.read_text(encoding="utf-8")
+        text = path.read_text(encoding="utf-8-sig")  # a leading BOM is dropped
     except OSError as exc:
         raise RigError(f"cannot read rig file {path}: {exc.strerror or exc}") from None
+    except UnicodeDecodeError as exc:
+        raise RigError(f"rig file {path} is not UTF-8 text (byte {exc.object[exc.start]:#04x} at "
+                       f"offset {exc.start}); save it as UTF-8") from None
     try:
         doc = yaml.safe_load(text)
     except yaml.YAMLError as exc:

@@ -198,9 +198,11 @@ class Limits:
 
         path = Path(path)
         try:
-            doc = yaml.safe_load(path.read_text(encoding="utf-8"))
+            doc = yaml.safe_load(path.read_text(encoding="utf-8-sig"))
         except OSError as exc:
             raise LimitsError(f"cannot read rig file {path}: {exc.strerror or exc}") from None
+        except UnicodeDecodeError as exc:
+            raise LimitsError(f"rig file {path} is not UTF-8 text (offset {exc.start})") from None
         except yaml.YAMLError as exc:
             raise LimitsError(f"rig file {path} is not valid YAML: {str(exc).splitlines()[0]}") from None
         if not isinstance(doc, Mapping) or "regulator" not in doc:

@@ -1,7 +1,10 @@
 """``softenvs`` command line: synth, replay, compare, calibrate, diagnose, demo.
 
 Bad input ends with a one-line error and exit code 2 (no traceback); outputs are written only
-after the work succeeded, so a failing run never truncates an existing file.
+after the work succeeded, so a failing run never truncates an existing file. Before any work
+every output path is checked (softenvs.outputs): it must not be an input (log, sidecar, model
+file), another output or an existing file (unless ``--force``), and its directory must exist and
+be writable; outputs go to a temporary file renamed into place.
 """
 
 from __future__ import annotations
@@ -19,6 +22,44 @@ from .logs import LogError
 
 class UsageError(Exception):
     pass
+
+
+DEMO_FILES = ("diagnosis.json", "report.html", "model.yaml", "hysteresis_loop.png", "crosstalk.png")
+
+
+def _preflight(a) -> None:
+    """Refuse (UsageError) any output of command ``a`` that would replace an input, another
+    output or, without --force, an existing file, or that cannot be written; before any work."""
+    from .outputs import OutputError, check_new_dir, log_inputs, log_outputs, plan_outputs
+
+    cmd = a.cmd
+    ins = log_inputs(getattr(a, "log", None)) + [getattr(a, "model", None)]
+    new_dirs = ()
+    try:
+        if cmd == "synth":
+            outs = (log_outputs("--out", a.out) if a.format == "canonical" else [("--out", a.out)])
+        elif cmd == "replay":
+            outs = log_outputs("--out", a.out)
+        elif cmd in ("compare", "diagnose"):
+            outs = [("--json", a.json), ("--report", a.report)]
+        elif cmd == "calibrate":
+            outs = [("--out", a.out), ("--json", a.json)]
+        elif cmd == "demo":
+            d = check_new_dir("--out", a.out, ins)
+            new_dirs = (d,)
+            outs = ([] if a.log else log_outputs("--out", d / "demo_log.csv")) + [
+                ("--out", d / f) for f in DEMO_FILES]
+        else:
+            return
+        plan_outputs(outs, ins, a.force, new_dirs)
+    except OutputError as e:
+        raise UsageError(str(e)) from None
+
+
+def _write_text(path, text: str) -> None:
+    from .outputs import write_text
+
+    write_text(path, text)
 
 
 def _robot_and_model(env: str, model: str | None):
@@ -44,21 +85,86 @@ def _robot_and_model(env: str, model: str | None):
     return robot, dict(doc["effects"]), Measurement.from_dict(doc["measurement"])
 
 
-def _spinner(text):
-    from rich.progress import Progress, SpinnerColumn, TextColumn, TimeElapsedColumn
+class _Lines:
+    """Progress as plain timestamped lines on stderr, for output that is not a terminal (a log
+    file, CI). Quiet for the first ``every_s`` seconds (a quick stage, or a refusal, prints
+    nothing); then a line at most every ``every_s`` seconds with the stage, the elapsed time and,
+    once ``cb(done, total, label)`` has given a total, an ETA; and one at the end."""
 
-    p = Progress(SpinnerColumn(), TextColumn(text), TimeElapsedColumn(), transient=True)
-    return p
+    def __init__(self, text: str, every_s: float = 5.0):
+        self.text, self.every_s = text, every_s
+        self.spoke = self.reporting = False
+
+    def _say(self, msg: str) -> None:
+        import time
+
+        print(f"[{time.strftime('%H:%M:%S')}] {self.text}: {msg}", file=sys.stderr, flush=True)
+        self.spoke = True
+
+    def __enter__(self):
+        import threading
+        import time
+
+        self.t0 = self.last = time.monotonic()
+        self._stop = threading.Event()
+        self._beat = threading.Thread(target=self._heartbeat, daemon=True)
+        self._beat.start()
+        return self
+
+    def _heartbeat(self) -> None:
+        """For stages that report no progress: a line every ``every_s`` s while they run."""
+        import time
+
+        while not self._stop.wait(self.every_s):
+            if not self.reporting and time.monotonic() - self.last >= self.every_s:
+                self._line(0, None, "running")
+
+    def cb(self, done, total, label) -> None:
+        """The stage's own progress report (the heartbeat then stays quiet)."""
+        self.reporting = True
+        self._line(done, total, label)
+
+    def _line(self, done, total, label) -> None:
+        import time
+
+        now = time.monotonic()
+        if now - self.last < self.every_s:
+            return
+        self.last = now
+        el = now - self.t0
+        eta = f", about {el / done * (total - done):.0f} s left" if total and done else ""
+        self._say(f"{label} ({done}/{total or '?'}, {el:.0f} s{eta})")
+
+    def __exit__(self, *exc):
+        import time
+
+        self._stop.set()
+        if self.spoke and exc[0] is None:
+            self._say(f"done after {time.monotonic() - self.t0:.1f} s")
+        return False
+
+
+def _interactive() -> bool:
+    return sys.stderr.isatty()
 
 
 def _run_with_spinner(text, fn, *a, **kw):
-    with _spinner(text) as p:
+    if not _interactive():
+        with _Lines(text):
+            return fn(*a, **kw)
+    from rich.progress import Progress, SpinnerColumn, TextColumn, TimeElapsedColumn
+
+    with Progress(SpinnerColumn(), TextColumn(text), TimeElapsedColumn(), transient=True) as p:
         p.add_task(text, total=None)
         return fn(*a, **kw)
 
 
 def _run_with_bar(text, fn, *a, **kw):
-    """Run fn(..., progress=cb) under a rich progress bar; cb(done, total, label)."""
+    """Run fn(..., progress=cb) under a rich progress bar in a terminal, or with timestamped
+    lines and an ETA on stderr otherwise; cb(done, total, label)."""
+    if not _interactive():
+        with _Lines(text) as lines:
+            return fn(*a, progress=lines.cb, **kw)
     from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
     with Progress(TextColumn("{task.description}"), BarColumn(), TextColumn("{task.completed}/"
@@ -122,12 +228,27 @@ def _sim_from(a):
     return Simulator(robot, parse_effects(eff, robot), meas)
 
 
-def cmd_replay(a):
+def _checked_log(a, robot, fits: bool):
+    """``a.log`` loaded and checked before any work (softenvs.logcheck): its commands against
+    ``robot``'s range [0, p_max] bar (clipped with --allow-out-of-range) and, when ``fits``, the
+    excitation of every nominal parameter a fit fits."""
+    from .fit import nominal_params
+    from .logcheck import check_log_commands, pneumatic_range
     from .logs import load_log
+
+    # a sidecar of another env: one-line error (demo has no --env: its robot is the flagship's)
+    log = load_log(a.log, p_max=None, env=getattr(a, "env", None))
+    check_log_commands(a.log, log, pneumatic_range(robot, log),
+                       nominal_params(robot) if fits else None,
+                       getattr(a, "allow_out_of_range", False))
+    return log
+
+
+def cmd_replay(a):
     from .replay import replay_log
 
-    log = load_log(a.log)
     sim = _sim_from(a)
+    log = _checked_log(a, sim.robot, fits=False)
     _check_shape(log, sim, a.log)
     out = _run_with_spinner("replaying", replay_log, sim, log, a.env)
     path = out.save(a.out)
@@ -142,11 +263,10 @@ def _check_shape(log, sim, name):
 def cmd_compare(a):
     from . import report as rp
     from .fit import kabsch, rmse
-    from .logs import load_log
     from .replay import replay
 
-    log = load_log(a.log)
     sim = _sim_from(a)
+    log = _checked_log(a, sim.robot, fits=False)
     _check_shape(log, sim, a.log)
     pos = _run_with_spinner("replaying", replay, sim, log.t, log.u)
     meas = log.positions()
@@ -165,7 +285,7 @@ def cmd_compare(a):
         print(f"{r:14s} all {v['all_rmse_mm']:.3f} mm  settled {v['settled_rmse_mm']:.3f} mm  "
               f"transient {v['transient_rmse_mm']:.3f} mm")
     if a.json:
-        Path(a.json).write_text(json.dumps(res, indent=2))
+        _write_text(a.json, json.dumps(res, indent=2))
     if a.report:
         html = rp.page(f"compare {Path(a.log).name}", [
             ("errors", rp.table([{"sensor": r, **{k: f"{x:.3f}" for k, x in v.items()}}
@@ -173,7 +293,7 @@ def cmd_compare(a):
                                 ["sensor", "all_rmse_mm", "settled_rmse_mm", "transient_rmse_mm"])),
             ("measured vs simulated", rp._png(rp.fig_time(log, pos))),
             ("error over the workspace", rp._png(rp.fig_workspace_error(log, pos)))])
-        Path(a.report).write_text(html)
+        _write_text(a.report, html)
 
 
 def _fit_json(env, fit, model_file):
@@ -196,11 +316,10 @@ def calibrate(log, env, robot, effects: dict, start_nominal, train_fraction, aut
 
 
 def cmd_calibrate(a):
-    from .logs import load_log
     from .modelfile import save_model
 
-    log = load_log(a.log)
     robot, eff_model, _ = _robot_and_model(a.env, a.model)
+    log = _checked_log(a, robot, fits=True)
     spec = a.effects or "none"
     auto = spec == "auto"
     if spec == "none":
@@ -225,7 +344,7 @@ def cmd_calibrate(a):
     for f in fit.flags:
         print(f"not identified: {f}")
     if a.json:
-        Path(a.json).write_text(json.dumps(doc, indent=2))
+        _write_text(a.json, json.dumps(doc, indent=2))
     print(f"wrote {out}")
 
 
@@ -248,25 +367,25 @@ def diagnose_report(log, doc, extras, robot, log_path, env, out_html):
         f = extras["fits"][r["effect"]]
         secs.append((f"before / after adding {r['effect']}",
                      rp._png(rp.fig_time(log, f.sim_pos, f"with {r['effect']}: held-out "
-                                                          f"{f.heldout_rmse_mm:.3f} mm"))))
+                                                          f"{f.heldout_rmse_mm:.3f} mm",
+                                         train=base.train))))
     if doc["ranking"]:
         top = doc["ranking"][0]["effect"]
         secs.append(("next step", f"<pre>softenvs calibrate {log_path} --env {env} "
                                   f"--effects +{top} --out model.yaml</pre>"))
-    Path(out_html).write_text(rp.page(f"diagnosis of {Path(log_path).name}", secs))
+    _write_text(out_html, rp.page(f"diagnosis of {Path(log_path).name}", secs))
 
 
 def cmd_diagnose(a):
     from .diagnose import diagnose
-    from .logs import load_log
 
-    log = load_log(a.log)
     robot, eff_model, _ = _robot_and_model(a.env, a.model)
+    log = _checked_log(a, robot, fits=True)
     doc, extras = _run_with_bar("diagnosing", diagnose, log, a.env, robot, eff_model,
                                     start_nominal=None,
                                     train_fraction=a.train_fraction, log_name=str(a.log))
     _print_ranking(doc)
-    Path(a.json).write_text(json.dumps(doc, indent=2))
+    _write_text(a.json, json.dumps(doc, indent=2))
     if a.report:
         diagnose_report(log, doc, extras, robot, a.log, a.env, a.report)
 
@@ -283,17 +402,16 @@ def cmd_demo(a):
     from .diagnose import diagnose
     from .envs.base import parse_effects
     from .fit import fit_model, start_from
-    from .logs import load_log
     from .replay import synth
     from .robots.pneumatic import spec as pspec
     from .sim.simulator import Simulator
 
     out = Path(a.out)
-    out.mkdir(parents=True, exist_ok=True)
     env = "SoftPneumatic2Seg-v0"
     robot = pspec.RobotSpec()
+    log = _checked_log(a, robot, fits=True) if a.log else None  # before anything is written
+    out.mkdir(parents=True, exist_ok=True)
     if a.log:
-        log = load_log(a.log)
         log_path = a.log
         hidden = "unknown"
     else:
@@ -304,7 +422,7 @@ def cmd_demo(a):
               f"from the diagnosis (it is '{hidden}')")
     doc, extras = _run_with_bar("diagnosing", diagnose, log, env, robot, {}, log_name=log_path)
     _print_ranking(doc)
-    (out / "diagnosis.json").write_text(json.dumps(doc, indent=2))
+    _write_text(out / "diagnosis.json", json.dumps(doc, indent=2))
     diagnose_report(log, doc, extras, robot, log_path, env, out / "report.html")
     top = doc["ranking"][0]["effect"]
     kw = start_from(extras["base"])
@@ -332,6 +450,7 @@ def _effect_plots(out: Path):
     import matplotlib.pyplot as plt
 
     from .envs.base import parse_effects
+    from .outputs import atomic_paths
     from .robots.pneumatic import spec as pspec
     from .sim.simulator import Simulator
 
@@ -350,7 +469,8 @@ def _effect_plots(out: Path):
     ax.set_ylabel("proximal tip deflection (mm)")
     ax.set_title("hysteresis: up and down sweep")
     ax.legend()
-    fig.savefig(out / "hysteresis_loop.png", dpi=100, bbox_inches="tight")
+    with atomic_paths(out / "hysteresis_loop.png") as tmp:
+        fig.savefig(tmp, dpi=100, bbox_inches="tight")
     plt.close(fig)
     fig, ax = plt.subplots(figsize=(5, 4))
     for name, eff in (("no crosstalk", None), ("crosstalk", ["crosstalk"])):
@@ -369,7 +489,8 @@ def _effect_plots(out: Path):
     ax.set_ylabel("|eta_2|: distal tip off the rigid extension (mm)")
     ax.set_title("crosstalk: segment 2's unintended motion")
     ax.legend()
-    fig.savefig(out / "crosstalk.png", dpi=100, bbox_inches="tight")
+    with atomic_paths(out / "crosstalk.png") as tmp:
+        fig.savefig(tmp, dpi=100, bbox_inches="tight")
     plt.close(fig)
 
 
@@ -424,6 +545,18 @@ def _generic_model(a, ad):
     return lm.read(a.model, ad)
 
 
+def _generic_checked_log(a, ad, fits: bool):
+    """``a.log`` loaded by the robot's adapter and checked before any work (softenvs.logcheck):
+    its commands against ``ad.command_range()`` (clipped with --allow-out-of-range) and, when
+    ``fits``, the excitation of every nominal parameter (``ad.nominal``)."""
+    from .logcheck import check_log_commands
+
+    log = ad.load_log(a.log, check_range=False)
+    check_log_commands(a.log, log, ad.command_range(), ad.nominal if fits else None,
+                       getattr(a, "allow_out_of_range", False))
+    return log
+
+
 def _generic_effects(ad, eff: dict):
     return [ad.make_effect(n, v) for n, v in eff.items()]
 
@@ -432,7 +565,7 @@ def generic_calibrate(a, ad):
     from .loop import generic
     from .loop import model as lm
 
-    log = ad.load_log(a.log)
+    log = _generic_checked_log(a, ad, fits=True)
     start, eff_model, _ = _generic_model(a, ad)
     start = start if a.model is not None else None
     spec = a.effects or "none"
@@ -477,7 +610,7 @@ def generic_calibrate(a, ad):
     for f in fit.flags:
         print(f"not identified: {f}")
     if a.json:
-        Path(a.json).write_text(json.dumps(doc, indent=2, default=float))
+        _write_text(a.json, json.dumps(doc, indent=2, default=float))
     print(f"wrote {out}")
 
 
@@ -485,13 +618,13 @@ def generic_diagnose(a, ad):
     from . import report as rp
     from .loop import generic
 
-    log = ad.load_log(a.log)
+    log = _generic_checked_log(a, ad, fits=True)
     start, eff_model, _ = _generic_model(a, ad)
     doc, _ = _run_with_spinner("diagnosing", generic.diagnose, log, ad, eff_model,
                                start if a.model is not None else None,
                                train_fraction=a.train_fraction, log_name=str(a.log))
     _print_ranking(doc)
-    Path(a.json).write_text(json.dumps(doc, indent=2, default=float))
+    _write_text(a.json, json.dumps(doc, indent=2, default=float))
     if a.report:
         cols = ["effect", "heldout_rmse_mm", "improvement", "evidence"]
         secs = [("ranking (improvement: fall of the noise-weighted held-out score)",
@@ -501,11 +634,11 @@ def generic_diagnose(a, ad):
             eff = f"+{top} --model {a.model}" if a.model else top
             secs.append(("next step", f"<pre>softenvs calibrate {a.log} --env {a.env} "
                                       f"--effects {eff} --out model.yaml</pre>"))
-        Path(a.report).write_text(rp.page(f"diagnosis of {Path(a.log).name}", secs))
+        _write_text(a.report, rp.page(f"diagnosis of {Path(a.log).name}", secs))
 
 
 def generic_replay(a, ad):
-    log = ad.load_log(a.log)
+    log = _generic_checked_log(a, ad, fits=False)
     ad.check_log(log)
     nominal, eff, _ = _generic_model(a, ad)
     out = _run_with_spinner("replaying", ad.simulated_log, log, nominal,
@@ -519,7 +652,7 @@ def generic_replay(a, ad):
 def generic_compare(a, ad):
     from .loop import compare as lc
 
-    log = ad.load_log(a.log)
+    log = _generic_checked_log(a, ad, fits=False)
     nominal, eff, prov = _generic_model(a, ad)
     tf = float(prov.get("train_fraction", 0.8))
     doc, pred, meas = _run_with_spinner("replaying", lc.compare, log, ad, nominal,
@@ -534,10 +667,10 @@ def generic_compare(a, ad):
     print(f"score {doc['score']:.3f} noise units" + (f", held-out {hs:.3f}" if hs is not None
                                                      else ""))
     if a.json:
-        Path(a.json).write_text(json.dumps(doc, indent=2, default=float))
+        _write_text(a.json, json.dumps(doc, indent=2, default=float))
     if a.report:
-        Path(a.report).write_text(lc.report_html(log, ad, doc, pred, meas,
-                                                 f"compare {Path(a.log).name}"))
+        _write_text(a.report, lc.report_html(log, ad, doc, pred, meas,
+                                             f"compare {Path(a.log).name}"))
 
 
 GENERIC = {"synth": generic_synth, "calibrate": generic_calibrate, "diagnose": generic_diagnose,
@@ -545,14 +678,36 @@ GENERIC = {"synth": generic_synth, "calibrate": generic_calibrate, "diagnose": g
 
 
 def build_parser() -> argparse.ArgumentParser:
+    from . import __version__
+    from .registration import ENVS
+
     ap = argparse.ArgumentParser(prog="softenvs", description=__doc__)
+    ap.add_argument("--version", action="version", version=f"softenvs {__version__}")
     sub = ap.add_subparsers(dest="cmd", required=True)
 
     def common(p, log=True):
         if log:
             p.add_argument("log")
-        p.add_argument("--env", default="SoftPneumatic2Seg-v0")
+        p.add_argument("--env", default=None,
+                       help="env id (" + ", ".join(ENVS) + "); default: the env the log's "
+                            "sidecar names, else SoftPneumatic2Seg-v0")
         p.add_argument("--model", default=None, help="fitted model file (YAML)")
+        if log:
+            allow_out_of_range(p)
+
+    def allow_out_of_range(p):
+        p.add_argument("--allow-out-of-range", action="store_true",
+                       help="clip commands outside the robot's range into it, with a warning on "
+                            "stderr (for a regulator known to saturate), instead of refusing the "
+                            "log; ranges (spec defaults; a --model robot's p_max counts): "
+                            "SoftPneumatic* [0, 1.8] bar, FiberSPA [0, 0.4] bar, PaulSegment "
+                            "[-1000, 1000] ms valve time, TrunkArm [0, 120] kPa, ScissorDTPM "
+                            "[1100, 1700] us pulse width")
+
+    def force(p):
+        from .outputs import FORCE_HELP
+
+        p.add_argument("--force", action="store_true", help=FORCE_HELP)
 
     p = sub.add_parser("synth", help="synthesise a log with the seed-000 protocol")
     common(p, log=False)
@@ -567,15 +722,18 @@ def build_parser() -> argparse.ArgumentParser:
                    help="ScissorDTPM-v0: 'bidirectional' precedes every target by a pre-position "
                         "50 us to a random side per servo, so joint play shows (default: direct)")
     p.add_argument("--out", required=True)
+    force(p)
     p.set_defaults(fn=cmd_synth)
     p = sub.add_parser("replay", help="run a log's commands through the simulator")
     common(p)
     p.add_argument("--out", required=True)
+    force(p)
     p.set_defaults(fn=cmd_replay)
     p = sub.add_parser("compare", help="error of the simulator against a log")
     common(p)
     p.add_argument("--json")
     p.add_argument("--report")
+    force(p)
     p.set_defaults(fn=cmd_compare)
     p = sub.add_parser("calibrate", help="fit the model (+ effects) and write a model file")
     common(p)
@@ -583,34 +741,133 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--train-fraction", type=float, default=0.8)
     p.add_argument("--out", required=True)
     p.add_argument("--json")
+    force(p)
     p.set_defaults(fn=cmd_calibrate)
     p = sub.add_parser("diagnose", help="rank the effects the model misses")
     common(p)
     p.add_argument("--json", required=True)
     p.add_argument("--report")
     p.add_argument("--train-fraction", type=float, default=0.8)
+    force(p)
     p.set_defaults(fn=cmd_diagnose)
     p = sub.add_parser("demo", help="the whole loop on a built-in log (or --log)")
     p.add_argument("--log", default=None)
     p.add_argument("--out", default="demo_out")
     p.add_argument("--commands", type=int, default=200)
     p.add_argument("--seed", type=int, default=0)
+    allow_out_of_range(p)
+    force(p)
     p.set_defaults(fn=cmd_demo)
     from .minari_io import add_cli as add_minari_cli  # export-minari (minari imported lazily)
 
     add_minari_cli(sub)
+    p = sub.add_parser("list", help="the envs (robot, action unit and range, effects) and the "
+                                    "effects (parameters with units and bounds)",
+                       epilog="examples: softenvs list; softenvs list envs; "
+                              "softenvs list effects --env PaulSegment-v0")
+    p.add_argument("what", nargs="?", choices=["envs", "effects"], default=None,
+                   help="what to list (default: both)")
+    p.add_argument("--env", default=None, help="with 'effects': only this env's (default: all)")
+    p.set_defaults(fn=cmd_list)
+    p = sub.add_parser("models", help="the Menagerie model folders shipped in the package",
+                       epilog="example: softenvs models export my_models/")
+    msub = p.add_subparsers(dest="models_cmd", required=True)
+    q = msub.add_parser("export", help="write every robot's folder (robot.xml with a 'home' "
+                                       "key, scene.xml, README.md, LICENSE) under DIR")
+    q.add_argument("dir", help="target directory (created if missing)")
+    q.add_argument("--force", action="store_true", help="replace files that exist already")
+    q.set_defaults(fn=cmd_models_export)
     return ap
 
 
+def cmd_list(a):
+    from . import catalog
+    from .registration import ENVS
+
+    if a.env is not None and a.env not in ENVS:
+        raise UsageError(f"unknown env {a.env!r}; choose one of {', '.join(ENVS)}")
+    if a.what in (None, "envs"):
+        print("envs:")
+        for env_id in ENVS:
+            e = catalog.env_info(env_id)
+            act = e["action"]
+            print(f"  {env_id:22s} {e['robot']}")
+            print(f"  {'':22s} action {act['shape'][0]} x [{act['low']:g}, {act['high']:g}] "
+                  f"{act['unit']}, observation {e['observation_size']} values, "
+                  f"{e['max_episode_steps']} steps per episode; effects: "
+                  f"{', '.join(e['effects']) or 'none'}")
+    if a.what in (None, "effects"):
+        print("effects:")
+        for env_id in ([a.env] if a.env else ENVS):
+            print(f"  {env_id}:")
+            for eff in catalog.effect_info(env_id):
+                print(f"    {eff['name']}: {eff['doc']}")
+                for p in eff["params"]:
+                    print(f"      {p['name']} ({p['unit']}, default {p['default']}, "
+                          f"[{p['lo']:g}, {p['hi']:g}]): {p['doc']}")
+
+
+def cmd_models_export(a):
+    from . import catalog
+
+    try:
+        files = catalog.export_models(a.dir, force=a.force)
+    except ValueError as e:
+        raise UsageError(str(e)) from None
+    for f in files:
+        print(f"wrote {f}")
+
+
+def _env_from_sidecar(log_path) -> str | None:
+    """The env id a canonical log's sidecar (``LOG.json`` beside ``LOG.csv``) names, if any."""
+    side = Path(log_path).with_suffix(".json")
+    if Path(log_path).suffix == ".json" or not side.is_file():
+        return None
+    try:
+        doc = json.loads(side.read_text(encoding="utf-8-sig"))
+    except (OSError, ValueError):
+        return None  # the loader reports a broken sidecar with its own one-line error
+    env = doc.get("env") if isinstance(doc, dict) else None
+    return env if isinstance(env, str) else None
+
+
+def resolve_env(a) -> None:
+    """Fill ``a.env`` when the user gave none: the log's sidecar env, else the flagship."""
+    if not hasattr(a, "env") or a.cmd == "list" or a.env is not None:
+        return
+    if getattr(a, "log", None):
+        a.env = _env_from_sidecar(a.log)
+    if a.env is None:
+        a.env = "SoftPneumatic2Seg-v0"
+
+
 def main(argv=None) -> int:
-    """Entry point; returns the exit code (2 on bad input)."""
+    """Entry point; returns the exit code: 2 on bad input (one line, softenvs.crash.EXPECTED),
+    130 on Ctrl-C, 70 on an internal error (one line naming the crash log with the traceback)."""
+    from .crash import EXPECTED, expected_message, report_unexpected
+
+    try:
+        return _main(argv)
+    except KeyboardInterrupt:
+        print("softenvs: interrupted", file=sys.stderr)
+        return 130
+    except EXPECTED as exc:
+        print(f"softenvs: error: {expected_message(exc)}", file=sys.stderr)
+        return 2
+    except Exception as exc:  # noqa: BLE001 - the crash log keeps the traceback
+        return report_unexpected("softenvs", exc, argv)
+
+
+def _main(argv=None) -> int:
     ap = build_parser()
     try:
         a = ap.parse_args(argv)
     except SystemExit as e:
         return int(e.code or 0)
     try:
-        ad = _generic_adapter(a.env) if hasattr(a, "env") else None
+        _preflight(a)  # every output checked before any work
+        resolve_env(a)
+        ad = _generic_adapter(a.env) if hasattr(a, "env") and a.cmd != "list" else None
         if ad is not None:
             if a.cmd not in GENERIC:
                 raise UsageError(f"{a.env}: '{a.cmd}' is not available; use "
@@ -618,11 +875,10 @@ def main(argv=None) -> int:
             GENERIC[a.cmd](a, ad)
         else:
             a.fn(a)
-    except (LogError, UsageError, FileNotFoundError) as exc:
-        print(f"softenvs: error: {exc}", file=sys.stderr)
-        return 2
-    except ValueError as exc:
-        print(f"softenvs: error: {str(exc).splitlines()[0]}", file=sys.stderr)
+    except (LogError, UsageError, FileNotFoundError, ValueError) as exc:
+        from .crash import expected_message
+
+        print(f"softenvs: error: {expected_message(exc)}", file=sys.stderr)
         return 2
     return 0
 

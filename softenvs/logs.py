@@ -18,6 +18,7 @@ by its header and imports it; errors name the file, row and column in one line.
 from __future__ import annotations
 
 import csv
+import io
 import json
 import math
 from dataclasses import dataclass, field
@@ -63,28 +64,40 @@ class Log:
         return out
 
     def save(self, path) -> Path:
-        path = Path(path)
-        if path.suffix != ".csv":
-            path = path.with_suffix(".csv")
-        path.parent.mkdir(parents=True, exist_ok=True)
-        nu = self.u.shape[1]
-        header = ["t_s"] + [f"u{i + 1}" for i in range(nu)]
+        """Write the CSV at exactly ``path`` (the extension as given) and the JSON sidecar beside
+        it (``path`` with suffix ``.json``), both atomically; returns ``path``."""
+        return write_log(path, *self._table(), self._sidecar())
+
+    def _table(self) -> tuple[list[str], np.ndarray]:
+        header = ["t_s"] + [f"u{i + 1}" for i in range(self.u.shape[1])]
         for r in self.roles:
             header += [f"{r}_{a}_mm" for a in "xyz"]
-        rows = np.column_stack([self.t, self.u] + [self.pos[r] for r in self.roles])
-        with path.open("w", newline="") as f:
-            w = csv.writer(f)
-            w.writerow(header)
-            for row in rows:
-                w.writerow([f"{v:.6f}" for v in row])
-        meta = {"format": FORMAT, "units": {"t_s": "s", "u": "bar", "positions": "mm"},
+        return header, np.column_stack([self.t, self.u] + [self.pos[r] for r in self.roles])
+
+    def _sidecar(self) -> dict:
+        return {"format": FORMAT, "units": {"t_s": "s", "u": "bar", "positions": "mm"},
                 "roles": self.roles, **{k: v for k, v in self.meta.items() if k != "roles"}}
-        path.with_suffix(".json").write_text(json.dumps(meta, indent=2))
-        return path
 
     def subset(self, mask) -> "Log":
         return Log(self.t[mask], self.u[mask], {r: p[mask] for r, p in self.pos.items()},
                    dict(self.meta))
+
+
+def write_log(path, header, rows, meta: dict) -> Path:
+    """A log's CSV (``header``, then ``rows`` with 6 decimals) at exactly ``path`` and its sidecar
+    ``meta`` beside it (softenvs.outputs.log_files), written atomically; returns ``path``."""
+    from .outputs import atomic_paths, log_files
+
+    path, side = log_files(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with atomic_paths(path, side) as (tmp_csv, tmp_side):
+        with tmp_csv.open("w", newline="") as f:
+            w = csv.writer(f)
+            w.writerow(header)
+            for row in rows:
+                w.writerow([f"{v:.6f}" for v in row])
+        tmp_side.write_text(json.dumps(meta, indent=2))
+    return path
 
 
 def read_robot_csv(path, want, env_id: str, min_rows: int = 1):
@@ -97,27 +110,18 @@ def read_robot_csv(path, want, env_id: str, min_rows: int = 1):
     invalid sidecar JSON or another env's sidecar.
     """
     path = Path(path)
-    if path.suffix != ".csv":
-        path = path.with_suffix(".csv")
+    if path.suffix != ".csv" and (path.suffix == ".json" or not path.is_file()):
+        path = path.with_suffix(".csv")  # LOG or LOG.json names LOG.csv; LOG.txt is read as named
     if not path.is_file():
         raise ValueError(f"{path}: no such log file")
-    with path.open(newline="") as f:
-        rows = [r for r in csv.reader(f) if r]
+    rows = [r for r in csv.reader(io.StringIO(read_text(path), newline="")) if r]
     if len(rows) < 1 + min_rows:
         raise ValueError(f"{path}: needs a header and at least {min_rows} row(s)")
+    _check_separator(path, rows[0])
     meta = {}
     side = path.with_suffix(".json")
     if side.is_file():
-        try:
-            meta = json.loads(side.read_text())
-        except json.JSONDecodeError as e:
-            raise ValueError(f"{side}: not valid JSON ({e})") from None
-        if not isinstance(meta, dict):
-            raise ValueError(f"{side}: must hold a JSON object")
-        if meta.get("format", FORMAT) != FORMAT:
-            raise ValueError(f"{side}: format {meta.get('format')!r}, expected {FORMAT!r}")
-        if meta.get("env", env_id) != env_id:
-            raise ValueError(f"{side}: env {meta.get('env')!r} is not {env_id}")
+        meta = read_sidecar(side, env_id)
     header = [h.strip() for h in rows[0]]
     want = list(want(header, meta) if callable(want) else want)
     if header != want:
@@ -153,14 +157,81 @@ def check_command_range(path, u, lo: float, hi: float, what: str, unit: str,
                          f"[{lo:g}, {hi:g}]")
 
 
-def _read_table(path: Path) -> tuple[list[str], np.ndarray]:
+#: the units a log's columns are in, by env (the first word of the sidecar's ``units`` entries
+#: must agree: a sidecar saying kPa beside a CSV in bar is refused)
+LOG_UNITS = {
+    **{e: {"t_s": "s", "u": "bar", "positions": "mm"}
+       for e in ("SoftPneumatic2Seg-v0", "SoftPneumatic1Seg-v0", "FiberSPA-v0")},
+    "PaulSegment-v0": {"t_s": "s", "u": "ms", "positions": "mm"},
+    "TrunkArm-v0": {"t_s": "s", "u": "kPa", "positions": "mm"},
+    "ScissorDTPM-v0": {"t_s": "s", "u": "PWM", "positions": "mm"},
+}
+
+
+def read_text(path) -> str:
+    """A log file's text as UTF-8 (a leading BOM dropped); one-line LogError naming the file
+    otherwise (unreadable, or not UTF-8, e.g. latin-1: the byte and its offset)."""
+    path = Path(path)
     try:
-        text = path.read_text()
+        raw = path.read_bytes()
     except OSError as exc:
-        raise LogError(f"{path}: cannot read ({exc.strerror})") from None
+        raise LogError(f"{path}: cannot read ({exc.strerror or exc})") from None
+    try:
+        return raw.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        raise LogError(f"{path}: not UTF-8 text (byte {raw[exc.start]:#04x} at offset "
+                       f"{exc.start}); save it as UTF-8") from None
+
+
+def _check_separator(path, header_cells) -> None:
+    if len(header_cells) == 1 and ";" in header_cells[0]:
+        raise LogError(f"{path}: row 1: cells separated by ';'; a log's separator is ','")
+
+
+def read_sidecar(side, env_id: str | None = None, units_env: str | None = None) -> dict:
+    """A log's JSON sidecar, checked: a JSON object; ``format`` (if given) softenvs-log/1;
+    ``env`` (if given) a known env id and, when ``env_id`` is given, that env; ``units`` (if
+    given) a mapping whose t_s/u/positions entries agree with the env's columns (LOG_UNITS of
+    ``units_env``, else of the env). One-line LogError naming the sidecar otherwise."""
+    from .registration import ENVS
+
+    side = Path(side)
+    try:
+        meta = json.loads(read_text(side))
+    except json.JSONDecodeError as exc:
+        raise LogError(f"{side}: invalid JSON sidecar ({exc.msg}, line {exc.lineno})") from None
+    if not isinstance(meta, dict):
+        raise LogError(f"{side}: a sidecar must hold a JSON object, got a JSON "
+                       f"{type(meta).__name__}")
+    if meta.get("format", FORMAT) != FORMAT:
+        raise LogError(f"{side}: format={meta.get('format')!r}, expected {FORMAT!r}")
+    env = meta.get("env")
+    if env is not None and (not isinstance(env, str) or env not in ENVS):
+        raise LogError(f"{side}: env={env!r} is not a known env; known: {', '.join(ENVS)}")
+    if env_id is not None and env is not None and env != env_id:
+        raise LogError(f"{side}: env={env!r} contradicts {env_id} (the env this log is read as)")
+    units = meta.get("units")
+    if units is not None:
+        if not isinstance(units, dict):
+            raise LogError(f"{side}: units must be a mapping, got {units!r}")
+        want = LOG_UNITS.get(units_env or env_id or env, {})
+        for col, unit in want.items():
+            got = units.get(col)
+            if got is None:
+                continue
+            first = str(got).replace(",", " ").split()[:1]
+            if first != [unit]:
+                raise LogError(f"{side}: units.{col}={got!r} contradicts the log's columns "
+                               f"(in {unit})")
+    return meta
+
+
+def _read_table(path: Path) -> tuple[list[str], np.ndarray]:
+    text = read_text(path)
     lines = [ln for ln in text.splitlines() if ln.strip()]
     if not lines:
         raise LogError(f"{path}: empty file")
+    _check_separator(path, lines[0].split(","))
     header = [h.strip() for h in lines[0].split(",")]
     if len(lines) < 2:
         raise LogError(f"{path}: no data rows after the header")
@@ -196,6 +267,8 @@ def _check_time(path, header, t, col):
 
 
 def _check_pressure(path, header, data, cols, p_max):
+    if p_max is None:  # the caller checks the robot's own range (softenvs.logcheck)
+        return
     for c in cols:
         j = header.index(c)
         bad = np.nonzero((data[:, j] < -1e-6) | (data[:, j] > p_max + 1e-6))[0]
@@ -268,8 +341,10 @@ def import_korn_raw(path, header, data, p_max: float = 1.8) -> Log:
     return Log(t - t[0], u, pos, meta)
 
 
-def load_log(path, p_max: float = 1.8) -> Log:
-    """Read a canonical log or a raw korn2026 EM log (detected by its header)."""
+def load_log(path, p_max: float | None = 1.8, env: str | None = None) -> Log:
+    """Read a canonical log or a raw korn2026 EM log (detected by its header). p_max: pressures
+    outside [0, p_max] bar are refused; None leaves the range to the caller (softenvs.logcheck).
+    env: the env the log is read as; a sidecar naming another env is refused (read_sidecar)."""
     path = Path(path)
     if not path.exists():
         raise LogError(f"{path}: no such file")
@@ -291,10 +366,7 @@ def load_log(path, p_max: float = 1.8) -> Log:
     meta = {}
     side = path.with_suffix(".json")
     if side.exists():
-        try:
-            meta = json.loads(side.read_text())
-        except json.JSONDecodeError as exc:
-            raise LogError(f"{side}: invalid JSON sidecar ({exc.msg}, line {exc.lineno})") from None
+        meta = read_sidecar(side, env, units_env="SoftPneumatic2Seg-v0")  # columns in bar, mm
     pos = {r: data[:, [header.index(f"{r}_{a}_mm") for a in "xyz"]] for r in roles}
     for r in roles:
         if np.linalg.norm(pos[r].std(axis=0)) < 1e-4:
@@ -311,7 +383,9 @@ def save_korn_raw(log: Log, path, base_offset_mm=(-6.0, -49.4, -217.9)) -> Path:
     for s in sensors:
         header += [f"{s}_{f}" for f in KORN_SENSOR_FIELDS]
     off = np.asarray(base_offset_mm, float)
-    with path.open("w", newline="") as f:
+    from .outputs import atomic_paths
+
+    with atomic_paths(path) as tmp, tmp.open("w", newline="") as f:
         w = csv.writer(f)
         w.writerow(header)
         for k in range(len(log)):

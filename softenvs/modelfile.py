@@ -70,8 +70,9 @@ def save_model(path, env_id: str, robot, measurement, effects, provenance: dict 
         "provenance": _plain({"created": datetime.datetime.now(datetime.timezone.utc)
                               .isoformat(timespec="seconds"), **(provenance or {})}),
     }
-    Path(path).write_text(yaml.safe_dump(doc, sort_keys=False))
-    return Path(path)
+    from .outputs import write_text
+
+    return write_text(path, yaml.safe_dump(doc, sort_keys=False))
 
 
 def save_loop_model(path, env_id: str, nominal: dict, effects, provenance: dict | None = None):
@@ -84,9 +85,10 @@ def save_loop_model(path, env_id: str, nominal: dict, effects, provenance: dict 
         "provenance": _plain({"created": datetime.datetime.now(datetime.timezone.utc)
                               .isoformat(timespec="seconds"), **(provenance or {})}),
     }
+    from .outputs import write_text
+
     Path(path).parent.mkdir(parents=True, exist_ok=True)
-    Path(path).write_text(yaml.safe_dump(doc, sort_keys=False))
-    return Path(path)
+    return write_text(path, yaml.safe_dump(doc, sort_keys=False))
 
 
 def is_loop_model(doc: dict) -> bool:
@@ -101,7 +103,7 @@ def load_model(path, env: str | None = None) -> dict:
     if not p.is_file():
         raise FileNotFoundError(f"model file {p} does not exist")
     try:
-        doc = yaml.safe_load(p.read_text())
+        doc = yaml.safe_load(read_text_utf8(p))
     except yaml.YAMLError as exc:
         raise ValueError(f"{p}: not valid YAML ({str(exc).splitlines()[0]})") from None
     if not isinstance(doc, dict) or doc.get("format") != FORMAT:
@@ -116,4 +118,75 @@ def load_model(path, env: str | None = None) -> dict:
             raise ValueError(f"{p}: {key!r} must be a mapping, got {type(doc[key]).__name__}")
     if env is not None and doc["env"] != env:
         raise ValueError(f"{p} is a model of {doc['env']}, not {env}")
+    validate_model(doc, p)
     return doc
+
+
+def read_text_utf8(path) -> str:
+    """A text file's content as UTF-8 (a leading BOM dropped); one-line ValueError naming the file
+    and the byte offset if it is not UTF-8 (e.g. latin-1), OSError messages with the file."""
+    p = Path(path)
+    try:
+        raw = p.read_bytes()
+    except OSError as exc:
+        raise ValueError(f"{p}: cannot read ({exc.strerror or exc})") from None
+    try:
+        return raw.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        raise ValueError(f"{p}: not UTF-8 text (byte {raw[exc.start]:#04x} at offset "
+                         f"{exc.start}); save it as UTF-8") from None
+
+
+#: the measurement mapping of a pneumatic model file: field -> (length or None, lo, hi, unit)
+MEASUREMENT_FIELDS = {"translation_m": (3, -10.0, 10.0, "m"),
+                      "rotvec_rad": (3, -2 * np.pi, 2 * np.pi, "rad"),
+                      "noise_m": (None, 0.0, 0.01, "m")}
+
+
+def validate_model(doc: dict, path) -> None:
+    """Check every value of a parsed model file (softenvs.validate): the env a known id; for a
+    pneumatic file the robot (each spec field's range), the measurement and the effects (each
+    parameter against its Param bounds); for a loop file the
+    effects mappings (nominal values and effect ranges: softenvs.loop.model.read); the provenance a
+    mapping.
+    One-line ValueError naming the file, the field, the value and the allowed range."""
+    from .registration import ENVS
+    from .validate import check_number, check_vector, spec_from_mapping
+
+    where = str(path)
+    if doc["env"] not in ENVS:
+        raise ValueError(f"{where}: env={doc['env']!r} is not a known env; known: "
+                         f"{', '.join(ENVS)}")
+    prov = doc.get("provenance")
+    if prov is not None and not isinstance(prov, dict):
+        raise ValueError(f"{where}: 'provenance' must be a mapping, got {type(prov).__name__}")
+    if prov and "train_fraction" in prov:
+        check_number(where, "provenance.train_fraction", prov["train_fraction"], 0.0, 1.0,
+                     lo_open=True, hi_open=True)
+    for name, params in doc["effects"].items():
+        if params is not None and not isinstance(params, dict):
+            raise ValueError(f"{where}: effects.{name}: parameters must be a mapping, got "
+                             f"{params!r}")
+    if is_loop_model(doc):  # nominal values against the adapter's bounds: loop.model.read
+        return
+    from .envs.base import parse_effects
+    from .robots.pneumatic import spec as pspec
+
+    robot = spec_from_mapping(pspec.RobotSpec, doc["robot"], where, "robot.",
+                              {"segments": (pspec.SegmentSpec, True)})
+    meas = doc["measurement"]
+    unknown = sorted(str(k) for k in set(meas) - set(MEASUREMENT_FIELDS))
+    if unknown:
+        raise ValueError(f"{where}: measurement: unknown field(s) {unknown}; known: "
+                         f"{sorted(MEASUREMENT_FIELDS)}")
+    for k, (n, lo, hi, unit) in MEASUREMENT_FIELDS.items():
+        if k in meas:
+            if n is None:
+                check_number(where, f"measurement.{k}", meas[k], lo, hi, unit)
+            else:
+                check_vector(where, f"measurement.{k}", meas[k], n, lo, hi, unit)
+    for name, params in doc["effects"].items():
+        try:
+            parse_effects({name: params}, robot)
+        except (ValueError, TypeError) as exc:
+            raise ValueError(f"{where}: effects.{name}: {str(exc).splitlines()[0]}") from None

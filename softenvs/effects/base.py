@@ -50,7 +50,11 @@ class Param:
     switch: bool = False
 
     def array(self, value, shape=None) -> np.ndarray:
-        a = np.array(value, dtype=float)
+        try:
+            a = np.array(value, dtype=float)
+        except (TypeError, ValueError):
+            raise ValueError(f"parameter {self.name!r}={value!r} is not a number; allowed "
+                             f"[{self.lo}, {self.hi}] {self.unit}") from None
         want = np.shape(self.default) if shape is None else shape
         if a.shape != want:
             n = int(np.prod(want)) if want else 1

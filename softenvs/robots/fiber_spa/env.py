@@ -135,6 +135,9 @@ class FiberSPAEnv(SoftPneumaticEnv):
 
     #: seed 004's effect parameters, used by ``softenvs synth --env FiberSPA-v0 --effects ...``
     loop_effect_defaults = fspec.EFFECT_DEFAULTS
+    #: the env id and success_tolerance unit in validation messages (softenvs.validate)
+    env_name = "FiberSPA-v0"
+    success_unit = "rad"
 
     @classmethod
     def loop_robot(cls, **_) -> "fspec.RobotSpec":

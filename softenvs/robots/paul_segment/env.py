@@ -82,15 +82,20 @@ class PaulSegmentEnv(SoftRobotEnv):
                  noise: bool = True, success_tolerance: float = 5e-3,
                  render_mode: str | None = None, invalid_action: str = "clip",
                  backend: str = "sim", rig=None, model: str | None = None):
+        from ...validate import check_env_args, check_spec
+
+        ok = check_env_args("PaulSegment-v0", settle_time=settle_time,
+                            control_period=control_period, n_links=n_links, n_links_min=2,
+                            noise=noise, success_tolerance=success_tolerance)
+        settle_time, control_period = ok["settle_time"], ok["control_period"]
         if model is not None and robot is not None:
             raise ValueError("model= sets the robot; pass model= or robot=, not both")
         robot = robot if robot is not None else pspec.RobotSpec()
         if not isinstance(robot, pspec.RobotSpec):
             raise ValueError(f"robot must be a paul_segment RobotSpec, got {type(robot).__name__}")
         if n_links is not None:
-            if int(n_links) != n_links or n_links < 2:
-                raise ValueError(f"n_links must be an integer >= 2, got {n_links!r}")
-            robot = robot.replace(n_links=int(n_links))
+            robot = robot.replace(n_links=ok["n_links"])
+        check_spec(robot, "PaulSegment-v0", "robot.")
         if step_mode == "quasistatic" and settle_time < robot.t_max_ms / 1e3:
             raise ValueError(f"settle_time {settle_time} s is shorter than the longest valve "
                              f"time ({robot.t_max_ms / 1e3} s)")

@@ -32,6 +32,7 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 
+from ...validate import N_LINKS_MAX, num
 from ..menagerie import new_spec
 from .pneumatics import BAR, PneumaticSpec
 
@@ -54,16 +55,16 @@ class SegmentSpec:
     ratio ~0.2 of one element's axial mode. Damping acts in dynamic stepping only.
     """
 
-    length: float = 0.100
-    mass: float = 0.150
-    radius: float = 0.0275
-    EI: float = 0.060
-    EA: float = 1000.0
-    bladder_area: float = 4.0e-4
-    bladder_arm: float = 0.014
-    bladder_angle0: float = 0.0
-    damping: float = 0.12
-    axial_damping: float = 15.0
+    length: float = num(0.100, "m", 1e-3, 1.0)
+    mass: float = num(0.150, "kg", 1e-4, 10.0)
+    radius: float = num(0.0275, "m", 1e-3, 0.2)
+    EI: float = num(0.060, "N m^2", 1e-5, 100.0)
+    EA: float = num(1000.0, "N", 1.0, 1e6)
+    bladder_area: float = num(4.0e-4, "m^2", 0.0, 1e-2, lo_open=True)
+    bladder_arm: float = num(0.014, "m", 0.0, 0.2)
+    bladder_angle0: float = num(0.0, "rad", -2 * math.pi, 2 * math.pi)
+    damping: float = num(0.12, "N m s/rad", 0.0, 100.0)
+    axial_damping: float = num(15.0, "N s/m", 0.0, 1e4)
 
 
 @dataclass(frozen=True)
@@ -81,14 +82,14 @@ class SensorSpec:
     workspace.
     """
 
-    radius: float = 0.0275
-    half_angle: float = math.radians(8.0)
-    prestrain: float = 0.2
-    r_free: float = 5000.0
-    gauge: float = 1.0
-    supply_v: float = 24.0
-    r_series: float = 10000.0
-    noise_v: float = 0.005
+    radius: float = num(0.0275, "m", 1e-3, 0.2)
+    half_angle: float = num(math.radians(8.0), "rad", 0.0, math.pi / 2, lo_open=True)
+    prestrain: float = num(0.2, "", 0.0, 1.0)
+    r_free: float = num(5000.0, "ohm", 0.0, 1e9, lo_open=True)
+    gauge: float = num(1.0, "", 0.0, 10.0)
+    supply_v: float = num(24.0, "V", 0.0, 1000.0, lo_open=True)
+    r_series: float = num(10000.0, "ohm", 0.0, 1e9, lo_open=True)
+    noise_v: float = num(0.005, "V", 0.0, 1.0)
 
 
 @dataclass
@@ -123,15 +124,15 @@ class RobotSpec:
     """
 
     segment: SegmentSpec = field(default_factory=SegmentSpec)
-    connector_length: float = 0.025
-    connector_mass: float = 0.037
-    base_height: float = 0.45
-    n_links: int = 6
+    connector_length: float = num(0.025, "m", 1e-3, 1.0)
+    connector_mass: float = num(0.037, "kg", 1e-4, 10.0)
+    base_height: float = num(0.45, "m", 0.0, 10.0)
+    n_links: int = num(6, "", 2, N_LINKS_MAX, integer=True)
     pneumatics: PneumaticSpec = field(default_factory=PneumaticSpec)
     sensors: SensorSpec = field(default_factory=SensorSpec)
-    t_max_ms: float = 1000.0
-    camera_noise_m: float = 5e-4
-    timestep: float = 5e-4
+    t_max_ms: float = num(1000.0, "ms", 0.0, 1e4, lo_open=True)
+    camera_noise_m: float = num(5e-4, "m", 0.0, 0.01)
+    timestep: float = num(5e-4, "s", 1e-5, 1e-2)
     name: str = "paul_segment"
 
     kind = "paul"

@@ -66,6 +66,17 @@ class SoftPneumaticEnv(SoftRobotEnv):
                  noise: bool = True, success_tolerance: float = 1e-3,
                  render_mode: str | None = None, invalid_action: str = "clip", backend="sim",
                  rig=None):
+        from ...validate import check_env_args, check_spec
+
+        if n_segments not in (1, 2) or isinstance(n_segments, bool):
+            raise ValueError(f"n_segments={n_segments!r} outside integers in [1, 2]")
+        where = getattr(type(self), "env_name", None) or f"SoftPneumatic{n_segments}Seg-v0"
+        ok = check_env_args(where, settle_time=settle_time, control_period=control_period,
+                            n_links=n_links, noise=noise, success_tolerance=success_tolerance,
+                            success_unit=getattr(type(self), "success_unit", "m"), robot=robot,
+                            robot_type=pspec.RobotSpec)
+        settle_time, control_period = ok["settle_time"], ok["control_period"]
+        n_links = ok.get("n_links")
         if backend not in ("sim", "hardware"):
             raise ValueError(f"backend must be 'sim' or 'hardware', got {backend!r}")
         if backend == "hardware" and rig is None:
@@ -93,6 +104,7 @@ class SoftPneumaticEnv(SoftRobotEnv):
                     merged.setdefault(e.name, e.to_dict())
             effects = merged
         robot = _robot_for(n_segments, n_links, robot)
+        check_spec(robot, str(model) if model is not None else where, "robot.")
         if backend == "hardware":
             from softenvs.hw.backend import HardwareBackend  # the real devices (see hw_bridge/)
 

@@ -24,6 +24,7 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 
+from ...validate import N_LINKS_MAX, num
 from ..menagerie import new_spec
 
 BAR = 1e5  # Pa per bar
@@ -43,15 +44,15 @@ class SegmentSpec:
     bending planes is (0, +12 deg, -12 deg); (0, 0, 0) for the flagship.
     """
 
-    length: float = 0.022
-    EI: float = 2.7e-4
-    chamber_area: float = 8.0e-6
-    moment_arm: float = 3.5e-3
-    mass: float = 2.5e-3
-    chamber_angle0: float = 0.0
-    damping: float = 1.0e-3
-    radius: float = 0.006
-    chamber_offsets: tuple = (0.0, 0.0, 0.0)
+    length: float = num(0.022, "m", 1e-4, 1.0)
+    EI: float = num(2.7e-4, "N m^2", 1e-7, 1.0)
+    chamber_area: float = num(8.0e-6, "m^2", 0.0, 1e-2, lo_open=True)
+    moment_arm: float = num(3.5e-3, "m", 0.0, 0.1)
+    mass: float = num(2.5e-3, "kg", 1e-6, 10.0)
+    chamber_angle0: float = num(0.0, "rad", -2 * math.pi, 2 * math.pi)
+    damping: float = num(1.0e-3, "N m s/rad", 0.0, 10.0)
+    radius: float = num(0.006, "m", 1e-4, 0.1)
+    chamber_offsets: tuple = num((0.0, 0.0, 0.0), "rad", -math.pi, math.pi)
 
     def __post_init__(self):
         off = tuple(float(x) for x in self.chamber_offsets)  # a model file gives a list
@@ -96,14 +97,14 @@ class RobotSpec:
     """
 
     segments: tuple[SegmentSpec, ...] = (SegmentSpec(), SegmentSpec())
-    base_length: float = 0.035
-    connector_length: float = 0.003
-    connector_mass: float = 1.0e-3
-    n_links: int = 5
-    mount_roll: float = 0.0
-    mount_pitch: float = 0.0
-    p_max: float = 1.8
-    timestep: float = 5e-4
+    base_length: float = num(0.035, "m", 0.0, 1.0)
+    connector_length: float = num(0.003, "m", 1e-4, 1.0)
+    connector_mass: float = num(1.0e-3, "kg", 1e-6, 10.0)
+    n_links: int = num(5, "", 1, N_LINKS_MAX, integer=True)
+    mount_roll: float = num(0.0, "rad", -2 * math.pi, 2 * math.pi)
+    mount_pitch: float = num(0.0, "rad", -2 * math.pi, 2 * math.pi)
+    p_max: float = num(1.8, "bar", 0.0, 10.0, lo_open=True)
+    timestep: float = num(5e-4, "s", 1e-5, 1e-2)
     name: str = "soft_pneumatic_2seg"
 
     kind = "pneumatic"

@@ -75,6 +75,13 @@ class ScissorDTPMEnv(SoftRobotEnv):
                  noise: bool = True, success_tolerance: float = 5e-3,
                  render_mode: str | None = None, invalid_action: str = "clip",
                  backend: str = "sim", rig=None, model: str | None = None):
+        from ...validate import check_env_args
+
+        ok = check_env_args("ScissorDTPM-v0", settle_time=settle_time,
+                            control_period=control_period, noise=noise,
+                            success_tolerance=success_tolerance, robot=robot,
+                            robot_type=dspec.RobotSpec)
+        settle_time, control_period = ok["settle_time"], ok["control_period"]
         if model is not None and robot is not None:
             raise ValueError("model= sets the robot; pass model= or robot=, not both")
         robot = robot if robot is not None else dspec.RobotSpec()

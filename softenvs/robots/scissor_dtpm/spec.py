@@ -59,6 +59,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from ...validate import num
 from . import kinematics as K
 
 
@@ -92,21 +93,22 @@ class RobotSpec:
     l1: float = K.L1
     n: int = K.N_SEGMENTS
     m: int = K.M_SEGMENTS
-    link_mass: float = 0.025
-    platform_mass: float = 0.15
-    cross_link_mass: float = 0.03
-    horn_mass: float = 0.01
-    servo_kp: float = 2.0e4
-    servo_kv: float = 60.0
-    servo_torque: float = 40.0
-    servo_speed: float = 5.0
-    servo_armature: float = 0.05
-    joint_damping: float = 0.05
-    flex_damping: float = 1.0
-    flex_armature: float = 1.0e-4
-    theta_ref: tuple[float, float] = (math.radians(35.0), math.radians(35.0))
-    timestep: float = 5e-4
-    gravity: float = 9.81
+    link_mass: float = num(0.025, "kg", 1e-4, 10.0)
+    platform_mass: float = num(0.15, "kg", 1e-4, 10.0)
+    cross_link_mass: float = num(0.03, "kg", 1e-4, 10.0)
+    horn_mass: float = num(0.01, "kg", 1e-5, 10.0)
+    servo_kp: float = num(2.0e4, "N m/rad", 0.0, 1e7, lo_open=True)
+    servo_kv: float = num(60.0, "N m s/rad", 0.0, 1e5)
+    servo_torque: float = num(40.0, "N m", 0.0, 1e4, lo_open=True)
+    servo_speed: float = num(5.0, "rad/s", 0.0, 100.0, lo_open=True)
+    servo_armature: float = num(0.05, "kg m^2", 0.0, 10.0)
+    joint_damping: float = num(0.05, "N m s/rad", 0.0, 100.0)
+    flex_damping: float = num(1.0, "N m s/rad", 0.0, 1e3)
+    flex_armature: float = num(1.0e-4, "kg m^2", 0.0, 10.0)
+    theta_ref: tuple[float, float] = num((math.radians(35.0), math.radians(35.0)), "rad",
+                                         -math.pi, math.pi)
+    timestep: float = num(5e-4, "s", 1e-5, 1e-2)
+    gravity: float = num(9.81, "m/s^2", 0.0, 100.0)
     name: str = "scissor_dtpm"
 
     kind = "dtpm"

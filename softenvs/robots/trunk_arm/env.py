@@ -73,13 +73,19 @@ class TrunkArmEnv(SoftRobotEnv):
                  noise: bool = True, success_tolerance: float = 5e-3,
                  render_mode: str | None = None, invalid_action: str = "clip",
                  backend: str = "sim", rig=None, model: str | None = None):
+        from ...validate import check_env_args, check_spec
+
+        ok = check_env_args("TrunkArm-v0", settle_time=settle_time,
+                            control_period=control_period, n_links=n_links, noise=noise,
+                            success_tolerance=success_tolerance, robot=robot,
+                            robot_type=tspec.RobotSpec)
+        settle_time, control_period = ok["settle_time"], ok["control_period"]
         if model is not None and robot is not None:
             raise ValueError("model= sets the robot; pass model= or robot=, not both")
         robot = robot if robot is not None else tspec.RobotSpec()
         if n_links is not None:
-            if int(n_links) < 1:
-                raise ValueError(f"n_links must be >= 1, got {n_links}")
-            robot = robot.replace(n_links=int(n_links))
+            robot = robot.replace(n_links=ok["n_links"])
+        check_spec(robot, "TrunkArm-v0", "robot.")
         make = lambda: TrunkSimulator(robot, parse_effects(effects, robot))  # noqa: E731
         if model is not None:  # the fitted arm and strips (n_links kept), the file's effects
             from ...loop.model import env_setup

@@ -51,6 +51,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from ...validate import N_LINKS_MAX, num
 from ..menagerie import new_spec
 
 KPA = 1e3  # Pa per kPa
@@ -69,13 +70,13 @@ class SegmentSpec:
     area centroid from the axis (m). mass: mass of the silicone and tubing (kg).
     """
 
-    length: float = 0.10
-    radius: float = 0.0125
-    EI: float = 4.0e-3
-    EA: float = 200.0
-    chamber_area: float = 8.0e-5
-    moment_arm: float = 7.5e-3
-    mass: float = 0.037
+    length: float = num(0.10, "m", 1e-3, 1.0)
+    radius: float = num(0.0125, "m", 1e-3, 0.2)
+    EI: float = num(4.0e-3, "N m^2", 1e-6, 100.0)
+    EA: float = num(200.0, "N", 0.1, 1e6)
+    chamber_area: float = num(8.0e-5, "m^2", 0.0, 1e-2, lo_open=True)
+    moment_arm: float = num(7.5e-3, "m", 0.0, 0.2)
+    mass: float = num(0.037, "kg", 1e-5, 10.0)
 
 
 def _scaled(length: float, radius: float) -> SegmentSpec:
@@ -121,13 +122,13 @@ class RobotSpec:
     """
 
     segments: tuple[SegmentSpec, ...] = DEFAULT_SEGMENTS
-    connector_length: float = 0.008
-    connector_mass: float = 0.010
-    n_links: int = 4
-    beta_s: float = 0.27
-    p_max: float = 120.0
-    timestep: float = 1e-3
-    base_height: float = 0.45
+    connector_length: float = num(0.008, "m", 1e-4, 1.0)
+    connector_mass: float = num(0.010, "kg", 1e-5, 10.0)
+    n_links: int = num(4, "", 1, N_LINKS_MAX, integer=True)
+    beta_s: float = num(0.27, "s", 0.0, 100.0)
+    p_max: float = num(120.0, "kPa", 0.0, 1000.0, lo_open=True)
+    timestep: float = num(1e-3, "s", 1e-5, 1e-2)
+    base_height: float = num(0.45, "m", 0.0, 10.0)
     name: str = "trunk_arm"
 
     kind = "trunk"

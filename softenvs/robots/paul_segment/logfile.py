@@ -18,13 +18,15 @@ HEADER = (["t_s", "u1", "u2", "u3"] + [f"tip_{a}_mm" for a in "xyz"]
           + ["v1_V", "v2_V", "v3_V"])
 
 
-def load_paul_log(path, t_max_ms: float = 1000.0) -> PaulLog:
-    """A PaulLog from ``path`` (.csv, or its stem); ValueError on a malformed file."""
+def load_paul_log(path, t_max_ms: float | None = 1000.0) -> PaulLog:
+    """A PaulLog from ``path`` (.csv, or its stem); ValueError on a malformed file. t_max_ms:
+    the valve-time range checked (ms); None leaves it to the caller (softenvs.logcheck)."""
     path, data, meta = read_robot_csv(
         path, lambda header, _: HEADER + (["load_segments"] if header[-1:] == ["load_segments"]
                                           else []), ENV_ID, min_rows=2)
     t, u = data[:, 0], data[:, 1:4]
-    check_command_range(path, u, -t_max_ms, t_max_ms, "valve time", "ms", HEADER[1:4])
+    if t_max_ms is not None:
+        check_command_range(path, u, -t_max_ms, t_max_ms, "valve time", "ms", HEADER[1:4])
     load = None
     if data.shape[1] > len(HEADER):
         load = data[:, len(HEADER)].copy()

@@ -172,8 +172,16 @@ class PaulAdapter(LoopAdapter):
         return (f"scatter of {n} repeated full-deflation rows (an upper bound where the rest "
                 "reading is not repeatable, e.g. sensor hysteresis)")
 
-    def load_log(self, path) -> PaulLog:
-        return load_paul_log(path, self.robot.t_max_ms)
+    def command_range(self):
+        """Signed valve times in [-t_max, t_max] ms (> 0 inlet); rest 0: no inlet opening."""
+        from ...logcheck import CommandRange
+
+        return CommandRange(-self.robot.t_max_ms, self.robot.t_max_ms, "ms", "valve time",
+                            ("u1", "u2", "u3"), rest=0.0)
+
+    def load_log(self, path, check_range: bool = True) -> PaulLog:
+        """The log at ``path``; ``check_range=False`` leaves the range to softenvs.logcheck."""
+        return load_paul_log(path, self.robot.t_max_ms if check_range else None)
 
     def synth(self, n_commands: int, seed: int, effects=None, **kw) -> PaulLog:
         """A PAUL protocol log (2 rows per command: deflation, inflation); see synth.synth."""

@@ -19,10 +19,12 @@ HEADER = (["t_s", "u1", "u2"] + [f"platform_{a}_mm" for a in "xyz"] + list(CHANN
 
 
 def load_scissor_log(path, pwm_range=(K.PWM_MIN, K.PWM_MAX)) -> ScissorLog:
-    """A ScissorLog from ``path`` (.csv, or its stem); ValueError on a malformed file."""
+    """A ScissorLog from ``path`` (.csv, or its stem); ValueError on a malformed file.
+    pwm_range: the (lo, hi) us checked; None leaves it to the caller (softenvs.logcheck)."""
     path, data, meta = read_robot_csv(path, HEADER, ENV_ID, min_rows=1)
     t, u = data[:, 0], data[:, 1:3]
-    check_command_range(path, u, pwm_range[0], pwm_range[1], "PWM", "us")
+    if pwm_range is not None:
+        check_command_range(path, u, pwm_range[0], pwm_range[1], "PWM", "us")
     meta.pop("roles", None)
     meta.pop("format", None)
     channels = {n: data[:, 6 + k].copy() for k, n in enumerate(CHANNELS)}

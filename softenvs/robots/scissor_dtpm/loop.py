@@ -96,9 +96,9 @@ class DtpmAdapter(LoopAdapter):
         NominalParam("platform_dy_mm", "mm", -20.0, 20.0, 0.0,
                      "motion-capture origin offset from A1 along Y of {B}"),
         NominalParam("servo1_offset_deg", "deg", -3.0, 3.0, 0.0,
-                     "servo 1 horn offset: shaft angle minus encoder-frame angle"),
+                     "servo 1 horn offset: shaft angle minus encoder-frame angle", (0,)),
         NominalParam("servo2_offset_deg", "deg", -3.0, 3.0, 0.0,
-                     "servo 2 horn offset: shaft angle minus encoder-frame angle"),
+                     "servo 2 horn offset: shaft angle minus encoder-frame angle", (1,)),
     ]
     groups = [
         ChannelGroup("platform", "mm", (0, 1), Measurement().noise_m * 1e3, dim=2),
@@ -270,8 +270,16 @@ class DtpmAdapter(LoopAdapter):
         return ("platform: stated motion-capture noise (one sample per command); load: scatter "
                 "within load blocks; encoders: count grid of the readings")
 
-    def load_log(self, path) -> ScissorLog:
-        return load_scissor_log(path)
+    def command_range(self):
+        """Servo pulse widths in [PWM_MIN, PWM_MAX] us (eq. 8's range); every width acts."""
+        from ...logcheck import CommandRange
+
+        return CommandRange(float(K.PWM_MIN), float(K.PWM_MAX), "us", "pulse width",
+                            ("u1", "u2"), rest=None)
+
+    def load_log(self, path, check_range: bool = True) -> ScissorLog:
+        """The log at ``path``; ``check_range=False`` leaves the range to softenvs.logcheck."""
+        return load_scissor_log(path, (K.PWM_MIN, K.PWM_MAX) if check_range else None)
 
     def synth(self, n_commands: int, seed: int, effects=None, **kw) -> ScissorLog:
         """A seed-002-protocol log of n_commands held PWM pairs; see synth.synth."""

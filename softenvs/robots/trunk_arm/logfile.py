@@ -12,8 +12,9 @@ from ...logs import check_command_range, read_robot_csv
 from .synth import ENV_ID, TrunkLog
 
 
-def load_trunk_log(path, n_chambers: int = 12, p_max_kpa: float = 120.0) -> TrunkLog:
-    """A TrunkLog from ``path`` (.csv, or its stem); ValueError on a malformed file."""
+def load_trunk_log(path, n_chambers: int = 12, p_max_kpa: float | None = 120.0) -> TrunkLog:
+    """A TrunkLog from ``path`` (.csv, or its stem); ValueError on a malformed file. p_max_kpa:
+    top of the pressure range checked (kPa); None leaves it to the caller (softenvs.logcheck)."""
     roles = []
 
     def want(header, meta):  # roles from the sidecar, else from the header
@@ -25,7 +26,8 @@ def load_trunk_log(path, n_chambers: int = 12, p_max_kpa: float = 120.0) -> Trun
 
     path, data, meta = read_robot_csv(path, want, ENV_ID, min_rows=2)
     t, u = data[:, 0], data[:, 1:1 + n_chambers]
-    check_command_range(path, u, 0.0, p_max_kpa, "pressure", "kPa")
+    if p_max_kpa is not None:
+        check_command_range(path, u, 0.0, p_max_kpa, "pressure", "kPa")
     pos, quat, c = {}, {}, 1 + n_chambers
     for r in roles:
         pos[r], quat[r] = data[:, c:c + 3], data[:, c + 3:c + 7]

@@ -245,8 +245,17 @@ class TrunkAdapter(LoopAdapter):
     def noise_floor_source(self, log) -> str:
         return "scatter of consecutive samples late in each hold"
 
-    def load_log(self, path) -> TrunkLog:
-        return load_trunk_log(path, self.robot.n_chambers, self.robot.p_max)
+    def command_range(self):
+        """Chamber pressures in [0, RobotSpec.p_max] kPa; rest 0 kPa (vented)."""
+        from ...logcheck import CommandRange
+
+        return CommandRange(0.0, float(self.robot.p_max), "kPa", "pressure",
+                            tuple(f"u{i + 1}" for i in range(self.robot.n_chambers)), rest=0.0)
+
+    def load_log(self, path, check_range: bool = True) -> TrunkLog:
+        """The log at ``path``; ``check_range=False`` leaves the range to softenvs.logcheck."""
+        return load_trunk_log(path, self.robot.n_chambers,
+                              self.robot.p_max if check_range else None)
 
     def synth(self, n_commands: int, seed: int, effects=None, **kw) -> TrunkLog:
         """A trunk log of n_commands holds (seed 003 motifs); see synth.synth."""

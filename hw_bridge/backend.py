@@ -174,6 +174,10 @@ class HardwareBackend(HeldSetpoint, RigBackend):
 
     # ------------------------------------------------------------------ the backend protocol
 
+    def action_bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """The rig's pressure limits (bar, per chamber): the hardware env's action space."""
+        return np.array(self.rig.limits.min_bar, float), np.array(self.rig.limits.max_bar, float)
+
     def reset(self, rng: np.random.Generator | None = None) -> None:
         """Vent, wait for rest (pressures down, rest_s, tips still), restart the clock, read the tips."""
         self.rng = rng if rng is not None else np.random.default_rng(0)

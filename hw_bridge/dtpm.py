@@ -474,6 +474,10 @@ class DtpmHardwareBackend(RigBackend):
     def from_rig(cls, rig: str | Path | DtpmRig, robot=None) -> "DtpmHardwareBackend":
         return cls(rig if isinstance(rig, DtpmRig) else load_dtpm_rig(rig), robot)
 
+    def action_bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """The controller's pulse-width limits (us, per servo): the hardware env's action space."""
+        return np.array(self.rig.min_us, float), np.array(self.rig.max_us, float)
+
     @staticmethod
     def _angles_of(pwm) -> np.ndarray:
         from softenvs.robots.scissor_dtpm import kinematics as K

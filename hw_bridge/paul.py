@@ -390,6 +390,10 @@ class PaulHardwareBackend(RigBackend):
     def from_rig(cls, rig: str | Path | PaulRig, robot=None) -> "PaulHardwareBackend":
         return cls(rig if isinstance(rig, PaulRig) else load_paul_rig(rig), robot)
 
+    def action_bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """Signed valve times (ms, per valve; negative exhausts): the hardware env's action space."""
+        return np.full(3, -float(self.rig.max_exhaust_ms)), np.full(3, float(self.rig.max_inflate_ms))
+
     def reset(self, rng: np.random.Generator | None = None) -> None:
         """Vent (exhausts open for t_max), wait for it and ``rest_s``, restart the clock, read."""
         self.rng = rng if rng is not None else np.random.default_rng(0)

@@ -379,6 +379,11 @@ class TrunkHardwareBackend(HeldSetpoint, RigBackend):
     def from_rig(cls, rig: str | Path | TrunkRig, robot=None) -> "TrunkHardwareBackend":
         return cls(rig if isinstance(rig, TrunkRig) else load_trunk_rig(rig), robot)
 
+    def action_bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """The manifold's limits (kPa, per chamber): the hardware env's action space."""
+        m = self.rig.manifold
+        return np.array(m.min_kpa, float), np.array(m.max_kpa, float)
+
     # ------------------------------------------------------------------ backend protocol
 
     def reset(self, rng: np.random.Generator | None = None) -> None:

@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .tasks import RLTask, goal_stats, make_env, task_for
+from .tasks import TASKS, RLTask, goal_stats, make_env, task_for
 
 ALGOS = ("ppo", "sac")
 
@@ -114,16 +114,83 @@ def train(env_id: str, algo: str = "ppo", total_timesteps: int = 1000, seed: int
     return model, path
 
 
+def _one_line(exc: BaseException) -> str:
+    lines = [ln.strip() for ln in str(exc).splitlines() if ln.strip()]
+    for ln in lines:  # torch's weights_only refusal: the line that names the blocked global
+        if "GLOBAL" in ln:
+            return ln
+    return lines[0] if lines else type(exc).__name__
+
+
+def serialized_entries(path: str | Path) -> list[str]:
+    """The keys of an SB3 zip's ``data`` that SB3 would unpickle (``:serialized:`` entries)."""
+    import zipfile
+
+    try:
+        with zipfile.ZipFile(path) as archive:
+            data = json.loads(archive.read("data").decode("utf-8"))
+    except (zipfile.BadZipFile, KeyError, UnicodeDecodeError, ValueError, OSError) as exc:
+        raise ValueError(f"{path}: not a Stable-Baselines3 zip ({_one_line(exc)})") from None
+    if not isinstance(data, dict):
+        raise ValueError(f"{path}: not a Stable-Baselines3 zip (its data is not a mapping)")
+    return [k for k, v in data.items() if isinstance(v, dict) and ":serialized:" in v]
+
+
 def load(path: str | Path):
-    """An SB3 model saved by ``train`` (the algorithm read from its provenance JSON)."""
+    """An SB3 model saved by ``train``, loaded without unpickling anything from the zip.
+
+    SB3 keeps some attributes (policy class, spaces, schedules, buffer classes, episode
+    buffers) as cloudpickled ``:serialized:`` entries of the zip's ``data``. Each is replaced,
+    through SB3's ``custom_objects``, by the same attribute of a fresh model built from the
+    provenance JSON (algorithm, env, episode steps, hyperparameters), so SB3 unpickles none of
+    them; an entry that a fresh model does not have refuses the file. The weights (``*.pth``)
+    load with ``torch.load(weights_only=True)`` (SB3 2.x). Refusals: one-line ValueError."""
+    import inspect
+    import pickle
+
     from stable_baselines3 import PPO, SAC
 
     path = Path(path)
     meta = path.with_suffix(".json")
     if not path.exists() or not meta.exists():
         raise FileNotFoundError(f"{path}: needs the policy .zip and its provenance .json")
-    algo = json.loads(meta.read_text())["algo"]
-    return (PPO if algo == "ppo" else SAC).load(str(path), device="cpu")
+    try:
+        prov = json.loads(meta.read_text())
+        algo, env_id = prov["algo"], prov["env_id"]
+        episode_steps = int(prov.get("episode_steps", 1))
+        hp = dict(prov.get("hyperparams") or {})
+    except (ValueError, KeyError, TypeError, AttributeError) as exc:
+        raise ValueError(f"{meta}: not a train provenance file ({_one_line(exc)})") from None
+    if algo not in ALGOS or env_id not in TASKS:
+        raise ValueError(f"{meta}: algo {algo!r} / env_id {env_id!r} is not one that train writes")
+    cls = PPO if algo == "ppo" else SAC
+    accepted = set(inspect.signature(cls.__init__).parameters) - {"self", "policy", "env",
+                                                                   "device", "_init_setup_model"}
+    unknown = sorted(set(hp) - accepted)
+    if unknown:
+        raise ValueError(f"{meta}: {unknown[0]!r} is not a {cls.__name__} hyperparameter")
+    serialized = serialized_entries(path)
+    env = make_env(env_id, max(1, episode_steps))
+    try:
+        try:
+            fresh = cls("MlpPolicy", env, device="cpu", **copy.deepcopy(hp))
+        except (TypeError, ValueError, KeyError, AttributeError, AssertionError) as exc:
+            raise ValueError(f"{meta}: cannot rebuild the {cls.__name__} model from its "
+                             f"hyperparameters ({_one_line(exc)})") from None
+        trusted = vars(fresh)
+        for k in serialized:
+            if k not in trusted:
+                raise ValueError(f"{path}: refused: its entry {k!r} holds a pickled Python object "
+                                 f"that a fresh {cls.__name__} does not have, so cannot be "
+                                 "replaced without unpickling it")
+        custom = {k: trusted[k] for k in serialized}
+        try:
+            return cls.load(str(path), device="cpu", custom_objects=custom)
+        except (pickle.UnpicklingError, RuntimeError, ValueError, KeyError, TypeError,
+                AssertionError, EOFError) as exc:
+            raise ValueError(f"{path}: cannot load the policy ({_one_line(exc)})") from None
+    finally:
+        env.close()
 
 
 def _rltask(env) -> RLTask:

@@ -31,7 +31,9 @@ BACKEND_PROTOCOL = """What an env needs from its backend (the simulator and ever
 - ``tip_poses() -> (pos (n_tips, 3) m, rot (n_tips, 3, 3))`` in the base sensor frame;
 - ``effective()``: pressures reaching the actuators (bar); ``commanded``; ``effect_states()``;
   ``t`` (s since reset); ``measurement.noise_m`` (0 for hardware: its poses are measured);
-  ``rng``: the backend's numpy Generator.
+  ``rng``: the backend's numpy Generator;
+- ``action_bounds()`` (hardware backends): (low, high) per channel, the rig file's command limits
+  in the env's action unit; the env's action space becomes exactly these.
 """
 
 
@@ -91,11 +93,18 @@ def _make(name: str, robot, params: dict) -> Effect:
 
 
 class SoftRobotEnv(gym.Env):
-    """Common backend plumbing. Subclasses set the spaces and the task."""
+    """Common backend plumbing. Subclasses set the spaces and the task.
+
+    Every env: actions must be real numbers (str, bytes, bool, complex or object arrays raise
+    TypeError); ``step``/``reset`` after ``close`` raise RuntimeError; on a backend with
+    ``action_bounds()`` (a hardware rig) the Box a subclass assigns to ``action_space`` is
+    replaced by the rig's limits."""
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 20}
     #: unit of the action, for messages (subclasses: "kPa", "ms", "us")
     action_unit = "bar"
+    _closed = False
+    _rig_bounds = None  # (low, high) float64 from the backend's action_bounds(), if it has them
 
     def __init__(self, sim, step_mode: str = "quasistatic", settle_time: float = 2.0,
                  control_period: float = 0.05, render_mode: str | None = None,
@@ -131,8 +140,34 @@ class SoftRobotEnv(gym.Env):
     def dt(self) -> float:
         return self.settle_time if self.step_mode == "quasistatic" else self.control_period
 
+    @property
+    def action_space(self) -> gym.spaces.Space:
+        return self._action_space
+
+    @action_space.setter
+    def action_space(self, space: gym.spaces.Space) -> None:
+        bounds = getattr(getattr(self, "sim", None), "action_bounds", None)
+        if bounds is not None and isinstance(space, gym.spaces.Box):
+            lo, hi = (np.asarray(b, dtype=float) for b in bounds())
+            if lo.shape != space.shape or hi.shape != space.shape:
+                raise ValueError(f"the rig's command limits have shape {lo.shape}, the env's "
+                                 f"action space {space.shape}")
+            self._rig_bounds = (lo, hi)
+            lo_t, hi_t = lo.astype(space.dtype), hi.astype(space.dtype)  # rounded outward, so
+            lo_t = np.where(lo_t > lo, np.nextafter(lo_t, -np.inf), lo_t)  # the Box holds the
+            hi_t = np.where(hi_t < hi, np.nextafter(hi_t, np.inf), hi_t)  # limits themselves
+            space = gym.spaces.Box(lo_t.astype(space.dtype), hi_t.astype(space.dtype),
+                                   space.shape, space.dtype)
+        self._action_space = space
+
     def _check_action(self, action) -> np.ndarray:
-        a = np.asarray(action, dtype=float).reshape(-1)
+        if self._closed:
+            raise RuntimeError(f"step() on a closed {type(self).__name__}; make a new env")
+        a = np.asarray(action)
+        if a.dtype.kind not in "fiu":  # real numbers only: no str, bytes, bool, complex, object
+            raise TypeError(f"action must be a real numeric array, got {type(action).__name__} "
+                            f"of dtype {a.dtype}")
+        a = a.astype(float, copy=False).reshape(-1)
         if a.shape != self.action_space.shape:
             raise ValueError(f"action must have shape {self.action_space.shape}, got {a.shape}")
         if not np.isfinite(a).all():  # array methods: a tenth of np.all's per-call cost
@@ -147,6 +182,8 @@ class SoftRobotEnv(gym.Env):
                               "(warned once per env)", stacklevel=3)
                 self._warned_clip = True
             a = np.clip(a, lo, hi)
+        if self._rig_bounds is not None:  # within the Box's float32 rounding of the rig limits
+            a = np.clip(a, *self._rig_bounds)
         return a
 
     def _advance_backend(self, a: np.ndarray) -> None:
@@ -167,6 +204,7 @@ class SoftRobotEnv(gym.Env):
         return self._renderer.render()
 
     def close(self):
+        self._closed = True
         if self._renderer is not None:
             self._renderer.close()
             self._renderer = None
@@ -175,6 +213,8 @@ class SoftRobotEnv(gym.Env):
             closer()
 
     def _reset_backend(self, seed: int | None) -> None:
+        if self._closed:
+            raise RuntimeError(f"reset() on a closed {type(self).__name__}; make a new env")
         super().reset(seed=seed)
         self.sim.reset(np.random.default_rng(self.np_random.integers(2**63)))
 

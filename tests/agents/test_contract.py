@@ -96,7 +96,7 @@ def test_load_refuses_another_class(data, tmp_path):
 def test_saved_file_records_log_source(data, tmp_path):
     est, _, _ = _fit("lstm", data)
     payload = torch.load(est.save(tmp_path / "a.pt"), weights_only=True)
-    assert payload["class"] == "softenvs.agents.seed000.ik.SequenceIK"
+    assert payload["class"] == "seed000.SequenceIK"  # a registry name, not an import path
     back = load(tmp_path / "a.pt")
     assert back.provenance_["source"]["sources"] == ["softenvs synth seed=0"]
     assert back.provenance_["random_state"] == 0

@@ -43,7 +43,9 @@ def hw_env(emulated_rig):
 def test_hardware_env_has_the_simulator_envs_spaces_info_and_reset(hw_env):
     env, emu = hw_env
     sim_env = gym.make("SoftPneumatic2Seg-v0", settle_time=0.05, noise=False)
-    assert env.action_space == sim_env.action_space
+    assert env.action_space.shape == sim_env.action_space.shape  # the rig's 0-1.6 bar, not 0-1.8
+    np.testing.assert_array_equal(env.action_space.low, np.zeros(6, np.float32))
+    np.testing.assert_array_equal(env.action_space.high, np.full(6, 1.6, np.float32))
     assert env.observation_space == sim_env.observation_space
     time.sleep(0.3)  # the clock must restart at reset, not count from gym.make
     t_before = time.monotonic()

@@ -127,33 +127,32 @@ def _say(text: str) -> None:
     print(f"{PROG}: {text}", file=sys.stderr, flush=True)
 
 
+def _robot_rig(path):
+    """The softenvs.registration entry of a robot's own rig (the env the rig file names has a
+    ``rig_kind`` other than "regulator"), or None for a regulator + tracker rig."""
+    from softenvs.registration import ENVS
+
+    entry = ENVS.get(_rig_env(path))
+    return entry if entry is not None and entry.rig_kind not in (None, "regulator") else None
+
+
 def cmd_emulate(a) -> int:
-    from .emulate import EmulatedRig
-    from .rig import load_rig
-
-    from .trunk import TrunkEmulatedRig, is_trunk_rig, load_trunk_rig
-
-    from .dtpm import DtpmEmulatedRig, is_dtpm_rig, load_dtpm_rig
-    from .paul import PaulEmulatedRig, is_paul_rig, load_paul_rig
-
-    trunk = is_trunk_rig(a.rig)  # env: TrunkArm-v0 -> manifold + NatNet (hw_bridge/trunk.py)
-    dtpm = is_dtpm_rig(a.rig)  # env: ScissorDTPM-v0 -> DT1 servo controller (hw_bridge/dtpm.py)
-    paul = is_paul_rig(a.rig)  # env: PaulSegment-v0 -> PV1 valves + CT1 camera (hw_bridge/paul.py)
-    rig = (load_trunk_rig(a.rig) if trunk else load_dtpm_rig(a.rig) if dtpm else load_paul_rig(a.rig) if paul
-           else load_rig(a.rig))
+    entry = _robot_rig(a.rig)
+    if entry is None:  # regulator + Aurora (hw_bridge/emulate.py)
+        from .emulate import EmulatedRig as make
+        from .rig import load_rig as load
+    else:  # the robot's own devices: its hardware backend's rig loader and emulator
+        backend = entry.hardware_class()
+        load, make = backend.load_rig, backend.emulated_rig
+    rig = load(a.rig)
     out = Path(a.write_rig) if a.write_rig else Path(f"{rig.name}-emulated.yaml")
     if out.resolve() == Path(a.rig).resolve():
         raise UsageError(f"--write-rig {out} would overwrite the rig file being emulated")
-    kind = TrunkEmulatedRig if trunk else DtpmEmulatedRig if dtpm else PaulEmulatedRig if paul else EmulatedRig
-    emu = kind(rig, received_log=a.log_received)
+    emu = make(rig, received_log=a.log_received)
     emu.start()
     try:
         emu.write_rig(out)
-        where = (f"manifold on {emu.regulator.port}, NatNet on 127.0.0.1:{emu.mocap.port}" if trunk else
-                 f"servo controller on {emu.controller.port}" if dtpm else
-                 f"valves on {emu.valves.port}, camera on 127.0.0.1:{emu.camera.port}" if paul else
-                 f"regulator on {emu.regulator.port}, tracker on {emu.tracker.port}")
-        print(f"emulating rig {rig.name}: {where}; "
+        print(f"emulating rig {rig.name}: {emu.serving()}; "
               f"rig file {out}" + (f"; received commands -> {a.log_received}" if a.log_received else ""), flush=True)
         end = time.monotonic() + a.duration if a.duration else math.inf
         try:
@@ -163,17 +162,7 @@ def cmd_emulate(a) -> int:
             pass
     finally:
         emu.stop()
-    n_reg = len(emu.regulator.received)
-    if dtpm:
-        print(f"stopped: the servo controller received {n_reg} line(s)", flush=True)
-    elif paul:
-        print(f"stopped: the valves received {n_reg} line(s), the camera {emu.camera.requests} request(s)",
-              flush=True)
-    elif trunk:
-        print(f"stopped: the manifold received {n_reg} line(s), NatNet served {emu.mocap.frames_sent} frame(s) "
-              f"to {len(emu.mocap.clients)} client(s)", flush=True)
-    else:
-        print(f"stopped: the regulator received {n_reg} line(s), the tracker {len(emu.tracker.received)}", flush=True)
+    print(f"stopped: {emu.stopped()}", flush=True)
     return 0
 
 
@@ -242,7 +231,15 @@ _ONLY = {  # option -> the protocols it applies to
     "sampling": ("seed002",), "motif": ("seed003",),
     "sample_period": ("seed000", "seed003", "seed004"), "seed": ("seed000", "seed001", "seed002", "seed003"),
 }
-_RIG_ENV = {"seed001": "PaulSegment-v0", "seed002": "ScissorDTPM-v0", "seed003": "TrunkArm-v0"}
+
+
+def _rig_envs() -> dict[str, str]:
+    """Protocol -> the env of the robot rig it runs on: every softenvs.registration entry whose
+    ``rig_kind`` is a protocol alias here (e.g. "paul" -> seed001: PaulSegment-v0)."""
+    from softenvs.registration import ENVS
+
+    return {PROTOCOLS[e.rig_kind]: env_id for env_id, e in ENVS.items()
+            if e.rig_kind not in (None, "regulator") and e.rig_kind in PROTOCOLS}
 
 
 def _check_out(a) -> Path:
@@ -277,10 +274,11 @@ def _rig_env(path) -> str | None:
 
 def _check_rig_kind(path, name: str) -> None:
     env = _rig_env(path)
-    want = _RIG_ENV.get(name)
-    if want is None and env in _RIG_ENV.values():
+    rig_envs = _rig_envs()
+    want = rig_envs.get(name)
+    if want is None and env in rig_envs.values():
         raise UsageError(f"{name} runs on a regulator + Aurora rig; {path} is a {env} rig "
-                         f"(use {next(k for k, v in _RIG_ENV.items() if v == env)})")
+                         f"(use {next(k for k, v in rig_envs.items() if v == env)})")
     if want is not None and env != want:
         raise UsageError(f"{name} needs a {want} rig file; {path} has env {env!r}")
 
@@ -321,7 +319,7 @@ def _robot_protocol(a, name: str) -> int:
         what = (f"seed 001: {n} unique inflation-time points on a {rp.PAUL_GRID_MS} ms grid in "
                 f"[0, {rig.max_inflate_ms}] ms, each after a full deflation ({rig.max_exhaust_ms} ms), seed {a.seed}")
         columns = rp.paul_columns()
-        meta = {"env": _RIG_ENV[name], "units": UNITS, "roles": ["tip"], "hold_s": hold,
+        meta = {"env": _rig_envs()[name], "units": UNITS, "roles": ["tip"], "hold_s": hold,
                 "measured_at": "t_s + hold_s (end of the hold)", "protocol": what, "rig": rig.name, "source": source}
         total_s = 2 * n * (hold + 0.5 * (rig.max_exhaust_ms + rig.max_inflate_ms) / 1000)
 
@@ -342,7 +340,7 @@ def _robot_protocol(a, name: str) -> int:
         what = (f"seed 002: {n} {sampling} PWM pairs in [1100, 1700] us, {len(loads)} load block(s) "
                 f"{[round(x, 3) for x in loads]} g, hold {hold:g} s, one sample at the end of each hold, seed {a.seed}")
         columns = rp.dtpm_columns()
-        meta = {"env": _RIG_ENV[name], "loads_g": list(loads), "protocol": what, "hold_s": hold, "rig": rig.name,
+        meta = {"env": _rig_envs()[name], "loads_g": list(loads), "protocol": what, "hold_s": hold, "rig": rig.name,
                 "source": source, "channels": ["load_g", "theta1_enc_deg", "theta2_enc_deg"],
                 "units": {"t_s": "s", "u": "PWM us (theta = (1750 - pwm)/10 deg)",
                           "positions": "mm, frame {B}: origin A1, X along A1A2, Y up; forward kinematics of the "
@@ -367,7 +365,7 @@ def _robot_protocol(a, name: str) -> int:
 
         roles = tspec.RobotSpec().tip_sensor_names()
         columns = rp.trunk_columns(roles)
-        meta = {"env": _RIG_ENV[name], "roles": roles, "protocol": what, "motif": motif, "sample_period_s": period,
+        meta = {"env": _rig_envs()[name], "roles": roles, "protocol": what, "motif": motif, "sample_period_s": period,
                 "rig": rig.name, "source": source, "base_sensor": "base frame S0",
                 "units": {"t_s": "s", "u": "kPa", "positions": "mm", "quat": "1 (w, x, y, z)", "voltage": "V"}}
         total_s = sum(h for _, h in plan) + len(plan) * period

@@ -30,7 +30,7 @@ import numpy as np
 
 from .errors import DeviceProtocolError, HardwareError, RigError, SensorMissing
 
-__all__ = ["N_STRIPS", "USB6212_RANGES_V", "TERMINALS", "NidaqmxConfig", "DaqDriverMissing", "daq_from_mapping",
+__all__ = ["N_STRIPS", "USB6212_RANGES_V", "TERMINALS", "DaqConfig", "NidaqmxConfig", "DaqDriverMissing", "daq_from_mapping",
            "scale_volts", "NatNetDaq", "NidaqmxDaq", "open_daq"]
 
 N_STRIPS = 12
@@ -45,6 +45,14 @@ KINDS = ("natnet", "nidaqmx")
 
 class DaqDriverMissing(HardwareError):
     """The ``nidaqmx`` package or NI's NI-DAQmx runtime is not installed on this host."""
+
+
+@dataclass(frozen=True)
+class DaqConfig:
+    """NatNet device id of the DAQ in Motive and the device channel (0-based) of strips 1..12."""
+
+    device: int
+    channels: tuple[int, ...] = tuple(range(N_STRIPS))
 
 
 @dataclass(frozen=True)
@@ -88,12 +96,11 @@ def _numbers(sec, key: str, default: float, lo: float, hi: float) -> tuple[float
 
 
 def daq_from_mapping(src: str, doc: Any):
-    """The ``daq`` section of a trunk rig file: a ``trunk.DaqConfig`` (kind natnet) or a :class:`NidaqmxConfig`.
+    """The ``daq`` section of a trunk rig file: a :class:`DaqConfig` (kind natnet) or a :class:`NidaqmxConfig`.
 
     RigError (one line naming the file and key) for unknown keys, a bad kind, channel list or value.
     """
-    from .rig import _Section
-    from .trunk import DaqConfig, _int_list
+    from .rig import _int_list, _Section
 
     kind = doc.get("kind", "natnet") if isinstance(doc, dict) else None
     if kind not in KINDS:
@@ -154,7 +161,7 @@ def scale_volts(samples_v, range_v: float, gain=1.0, offset_v=0.0, *, where: str
 
 
 class NatNetDaq:
-    """Strip volts from the NatNet device Motive relays the DAQ as (``trunk.DaqConfig``: device id, channels)."""
+    """Strip volts from the NatNet device Motive relays the DAQ as (:class:`DaqConfig`: device id, channels)."""
 
     range_v = 10.0  # the USB-6212's widest input range: Motive does not say which one it set
 

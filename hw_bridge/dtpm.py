@@ -45,6 +45,7 @@ import numpy as np
 from . import protocol
 from ._rigcore import EmulatedRigBase, RigBackend, check_dt, read_rig_yaml, rig_file_env, sleep_until
 from ._serial_io import SerialLink
+from .linecodec import DEVICE_VERBS, DT1_HOST_VERBS, DT1_VERSION, decode, encode
 from .errors import DeviceMismatch, DeviceProtocolError, DeviceRejected, DeviceTimeout, EStopLatched, HardwareError
 from .protocol import ChecksumError, FrameError, MessageError, ProtocolError, crc8
 from .rig import _Section
@@ -54,68 +55,10 @@ __all__ = ["DTPM_ENV", "DT1_VERSION", "DT1_HOST_VERBS", "encode", "decode", "tra
            "is_dtpm_rig", "DtpmController", "DtpmReading", "DtpmHardwareBackend", "make_dtpm_env", "DtpmEmulatedRig"]
 
 DTPM_ENV = "ScissorDTPM-v0"
-DT1_VERSION = "DT1"
-DT1_HOST_VERBS = frozenset({"PWM", "READ", "PING", "ESTOP", "RESUME"})
-DEVICE_VERBS = frozenset({"ACK", "NAK"})
 SEED_PWM_US = (1100, 1700)
 """The seed's servo command range (eq. (8): 65 deg to 5 deg)."""
 LOAD_RANGE_KG = (0.0, 0.35)
 _RETRYABLE = frozenset({"CRC", "FRAME"})
-
-
-# ---------------------------------------------------------------------------------- DT1 codec
-
-def encode(verb: str, seq: int, fields: Sequence[object] = (), host_verbs: frozenset = DT1_HOST_VERBS) -> bytes:
-    """One line of DT1 (or of another RB1-framed protocol with ``host_verbs``), checksum and newline included."""
-    if verb not in host_verbs and verb not in DEVICE_VERBS:
-        raise MessageError(f"unknown verb {verb!r}")
-    if isinstance(seq, bool) or not isinstance(seq, int) or not 0 <= seq <= protocol.SEQ_MAX:
-        raise MessageError(f"seq must be an integer in 0..{protocol.SEQ_MAX}, got {seq!r}")
-    texts = [str(int(f)) if isinstance(f, (int, np.integer)) and not isinstance(f, bool) else str(f) for f in fields]
-    for t in texts:
-        if not protocol._FIELD_RE.match(t):
-            raise MessageError(f"field {t!r} is not a token of letters, digits, '_', '.' or '-'")
-    body = " ".join([verb, str(seq), *texts]).encode("ascii")
-    return body + b" *" + f"{crc8(body):02X}".encode("ascii") + b"\n"
-
-
-def decode(line: bytes, host_verbs: frozenset = DT1_HOST_VERBS, int_verbs: frozenset = frozenset({"PWM"})
-           ) -> protocol.Message:
-    """Decode one DT1 line (or one of another RB1-framed protocol: ``host_verbs``, and the verbs whose fields
-    are integers, ``int_verbs``); FrameError, ChecksumError or MessageError as :func:`softenvs.hw.protocol.decode`."""
-    if not isinstance(line, (bytes, bytearray)):
-        raise FrameError(f"line must be bytes, got {type(line).__name__}")
-    line = bytes(line)
-    if len(line) > protocol.MAX_LINE_BYTES:
-        raise FrameError(f"line of {len(line)} bytes is longer than {protocol.MAX_LINE_BYTES}")
-    if not line.endswith(b"\n"):
-        raise FrameError(f"partial line (no terminating newline): {line[:40]!r}")
-    text = line[:-2] if line.endswith(b"\r\n") else line[:-1]
-    if not text or any(b < 0x20 or b > 0x7E for b in text):
-        raise FrameError(f"line is empty or not printable ASCII: {line[:40]!r}")
-    body, sep, crc_text = text.rpartition(b" *")
-    if not sep or not protocol._HEX2_RE.match(crc_text.decode("ascii")):
-        raise FrameError(f"line has no ' *<crc>' checksum field: {line[:40]!r}")
-    if int(crc_text, 16) != crc8(body):
-        raise ChecksumError(f"checksum mismatch (line says {crc_text.decode()}, body gives {crc8(body):02X})")
-    tokens = body.decode("ascii").split(" ")
-    if len(tokens) < 2 or any(not t for t in tokens):
-        raise MessageError("need '<VERB> <seq>' separated by single spaces")
-    verb, seq_text, *fields = tokens
-    if verb not in host_verbs and verb not in DEVICE_VERBS:
-        raise MessageError(f"unknown verb {verb!r}")
-    if not protocol._SEQ_RE.match(seq_text) or int(seq_text) > protocol.SEQ_MAX:
-        raise MessageError(f"seq {seq_text!r} is not an integer in 0..{protocol.SEQ_MAX}")
-    if any(not protocol._FIELD_RE.match(f) for f in fields):
-        raise MessageError("a field has characters outside letters, digits, '_', '.', '-'")
-    msg = protocol.Message(verb, int(seq_text), tuple(fields))
-    if verb in int_verbs:
-        msg.ints()
-    elif verb in host_verbs and fields:
-        raise MessageError(f"{verb} takes no fields, got {len(fields)}")
-    elif verb == "NAK" and len(fields) != 1:
-        raise MessageError(f"NAK needs exactly one reason, got {len(fields)}")
-    return msg
 
 
 def clamp_whole(x: Any, lo: Sequence[float], hi: Sequence[float], *, what: str, item: str, unit: str, refused: str,
@@ -474,6 +417,13 @@ class DtpmHardwareBackend(RigBackend):
     def from_rig(cls, rig: str | Path | DtpmRig, robot=None) -> "DtpmHardwareBackend":
         return cls(rig if isinstance(rig, DtpmRig) else load_dtpm_rig(rig), robot)
 
+    load_rig = staticmethod(load_dtpm_rig)  # softenvs-hw: the loader of this kind of rig file
+
+    @staticmethod
+    def emulated_rig(rig, **kw) -> "DtpmEmulatedRig":
+        """This rig's devices emulated (``softenvs-hw emulate``; kw as :class:`DtpmEmulatedRig`)."""
+        return DtpmEmulatedRig(rig, **kw)
+
     def action_bounds(self) -> tuple[np.ndarray, np.ndarray]:
         """The controller's pulse-width limits (us, per servo): the hardware env's action space."""
         return np.array(self.rig.min_us, float), np.array(self.rig.max_us, float)
@@ -586,6 +536,14 @@ class DtpmEmulatedRig(EmulatedRigBase):
                                        load_noise_kg=float(em.get("load_noise_kg", 5e-4)), log_path=received_log)
         self.regulator = self.controller  # the name softenvs-hw emulate reports
         self._emulators = (self.controller,)
+
+    def serving(self) -> str:
+        """Where the emulated devices are (``softenvs-hw emulate``'s first line)."""
+        return f"servo controller on {self.controller.port}"
+
+    def stopped(self) -> str:
+        """What the emulated devices received (``softenvs-hw emulate``'s last line)."""
+        return f"the servo controller received {len(self.regulator.received)} line(s)"
 
     def _point(self, doc: dict) -> None:
         doc["controller"] = {**doc["controller"], "port": self.controller.port}

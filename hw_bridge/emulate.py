@@ -144,6 +144,14 @@ class EmulatedRig:
     def __exit__(self, exc_type, exc, tb) -> None:
         self.stop()
 
+    def serving(self) -> str:
+        """Where the emulated devices are (``softenvs-hw emulate``'s first line)."""
+        return f"regulator on {self.regulator.port}, tracker on {self.tracker.port}"
+
+    def stopped(self) -> str:
+        """What the emulated devices received (``softenvs-hw emulate``'s last line)."""
+        return f"the regulator received {len(self.regulator.received)} line(s), the tracker {len(self.tracker.received)}"
+
     def write_rig(self, path: str | Path) -> Path:
         """Write the rig file with its ports replaced by the ptys (atomically; relative paths made absolute)."""
         if not self._started:

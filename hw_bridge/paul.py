@@ -49,9 +49,9 @@ import numpy as np
 from . import protocol
 from ._rigcore import EmulatedRigBase, RigBackend, check_dt, close_quietly, read_rig_yaml, rig_file_env, sleep_until
 from ._serial_io import SerialLink
-from .dtpm import decode as _decode
-from .dtpm import encode as _encode
 from .dtpm import clamp_whole, ping_until, transact
+from .linecodec import (CT1_HOST_VERBS, PV1_HOST_VERBS, TIP_UNIT_M, decode_ct1, decode_pv1, encode_ct1,
+                        encode_pv1)
 from .errors import (DeviceDisconnected, DeviceMismatch, DeviceProtocolError, DeviceTimeout,
                      EStopLatched, SensorMissing)
 from .protocol import MessageError, ProtocolError
@@ -62,27 +62,7 @@ __all__ = ["PAUL_ENV", "PV1_HOST_VERBS", "CT1_HOST_VERBS", "encode_pv1", "decode
            "PaulHardwareBackend", "make_paul_env", "PaulEmulatedRig"]
 
 PAUL_ENV = "PaulSegment-v0"
-PV1_HOST_VERBS = frozenset({"PULSE", "READ", "VENT", "ESTOP", "RESUME", "PING"})
-CT1_HOST_VERBS = frozenset({"TIP"})
 SEED_MAX_MS = 1000
-TIP_UNIT_M = 1e-5
-"""CT1 position unit: 0.01 mm."""
-
-
-def encode_pv1(verb: str, seq: int, fields: Sequence[object] = ()) -> bytes:
-    return _encode(verb, seq, fields, PV1_HOST_VERBS)
-
-
-def decode_pv1(line: bytes) -> protocol.Message:
-    return _decode(line, PV1_HOST_VERBS, frozenset({"PULSE"}))
-
-
-def encode_ct1(verb: str, seq: int, fields: Sequence[object] = ()) -> bytes:
-    return _encode(verb, seq, fields, CT1_HOST_VERBS)
-
-
-def decode_ct1(line: bytes) -> protocol.Message:
-    return _decode(line, CT1_HOST_VERBS, frozenset())
 
 
 def clamp_valve_ms(x: Any, max_exhaust_ms: float, max_inflate_ms: float, *, stacklevel: int = 2) -> tuple[int, ...]:
@@ -390,6 +370,13 @@ class PaulHardwareBackend(RigBackend):
     def from_rig(cls, rig: str | Path | PaulRig, robot=None) -> "PaulHardwareBackend":
         return cls(rig if isinstance(rig, PaulRig) else load_paul_rig(rig), robot)
 
+    load_rig = staticmethod(load_paul_rig)  # softenvs-hw: the loader of this kind of rig file
+
+    @staticmethod
+    def emulated_rig(rig, **kw) -> "PaulEmulatedRig":
+        """This rig's devices emulated (``softenvs-hw emulate``; kw as :class:`PaulEmulatedRig`)."""
+        return PaulEmulatedRig(rig, **kw)
+
     def action_bounds(self) -> tuple[np.ndarray, np.ndarray]:
         """Signed valve times (ms, per valve; negative exhausts): the hardware env's action space."""
         return np.full(3, -float(self.rig.max_exhaust_ms)), np.full(3, float(self.rig.max_inflate_ms))
@@ -503,6 +490,14 @@ class PaulEmulatedRig(EmulatedRigBase):
         self.camera = PaulCameraEmulator(self.sim, self.lock, fps=float(em.get("camera_fps", 30.0)), noise=noise)
         self.regulator = self.valves
         self._emulators = (self.valves, self.camera)
+
+    def serving(self) -> str:
+        """Where the emulated devices are (``softenvs-hw emulate``'s first line)."""
+        return f"valves on {self.valves.port}, camera on 127.0.0.1:{self.camera.port}"
+
+    def stopped(self) -> str:
+        """What the emulated devices received (``softenvs-hw emulate``'s last line)."""
+        return f"the valves received {len(self.regulator.received)} line(s), the camera {self.camera.requests} request(s)"
 
     def _point(self, doc: dict) -> None:
         doc["valves"] = {**doc["valves"], "port": self.valves.port}

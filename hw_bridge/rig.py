@@ -216,6 +216,15 @@ class _Section:
         return tuple(float(x) for x in v)
 
 
+def _int_list(sec: _Section, key: str, n: int, lo: int, hi: int, default=None) -> tuple[int, ...]:
+    """``sec[key]``: a list of ``n`` different integers in lo..hi (RigError naming the key otherwise)."""
+    v = sec.get(key, default)
+    if (not isinstance(v, (list, tuple)) or len(v) != n
+            or any(isinstance(x, bool) or not isinstance(x, int) or not lo <= x <= hi for x in v) or len(set(v)) != n):
+        sec.fail(f"must be a list of {n} different integers in {lo}..{hi}, got {v!r}", key)
+    return tuple(int(x) for x in v)
+
+
 def _path(base: Path | None, value: str) -> Path:
     p = Path(value).expanduser()
     return p if p.is_absolute() or base is None else (base / p)

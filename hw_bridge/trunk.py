@@ -45,7 +45,8 @@ from ._rigcore import EmulatedRigBase, HeldSetpoint, RigBackend, check_dt, close
 from .errors import NotAtRest, RigError
 from .natnet import NatNetClient
 from .regulator import RegulatorDriver
-from .rig import RegulatorLink, _Section
+from .daq import DaqConfig, daq_from_mapping, open_daq
+from .rig import RegulatorLink, _int_list, _Section
 from .safety import ClampWarning, Limits, as_vector, clamp_command
 
 __all__ = ["TRUNK_ENV", "TrunkRig", "ManifoldConfig", "MocapConfig", "DaqConfig", "TrunkSettle", "TrunkEmulate",
@@ -90,14 +91,6 @@ class MocapConfig:
     timeout_s: float = 0.5
     retries: int = 3
     missing_retries: int = 3
-
-
-@dataclass(frozen=True)
-class DaqConfig:
-    """NatNet device id of the DAQ in Motive and the device channel (0-based) of strips 1..12."""
-
-    device: int
-    channels: tuple[int, ...] = tuple(range(N_CHAMBERS))
 
 
 @dataclass(frozen=True)
@@ -150,14 +143,6 @@ class TrunkRig:
         for c, line in enumerate(m.chamber_lines):
             lo[line - 1], hi[line - 1] = m.min_kpa[c] / KPA_PER_BAR, m.max_kpa[c] / KPA_PER_BAR
         return Limits(tuple(lo), tuple(hi), name=f"{self.name} manifold")
-
-
-def _int_list(sec: _Section, key: str, n: int, lo: int, hi: int, default=None) -> tuple[int, ...]:
-    v = sec.get(key, default)
-    if (not isinstance(v, (list, tuple)) or len(v) != n
-            or any(isinstance(x, bool) or not isinstance(x, int) or not lo <= x <= hi for x in v) or len(set(v)) != n):
-        sec.fail(f"must be a list of {n} different integers in {lo}..{hi}, got {v!r}", key)
-    return tuple(int(x) for x in v)
 
 
 def _kpa(sec: _Section, key: str, default=None) -> tuple[float, ...]:
@@ -217,9 +202,8 @@ def trunk_rig_from_mapping(doc: Any, path: str | Path | None = None) -> TrunkRig
                         local_ip=mc.text("local_ip", "0.0.0.0"), timeout_s=mc.number("timeout_s", 0.5),
                         retries=mc.integer("retries", 3), missing_retries=mc.integer("missing_retries", 3))
 
-    from .daq import daq_from_mapping  # kind natnet (DaqConfig) or nidaqmx (hw_bridge/daq.py)
-
-    daq = daq_from_mapping(src, top.get("daq"))
+    daq = daq_from_mapping(  # kind natnet (DaqConfig) or nidaqmx (hw_bridge/daq.py)
+        src, top.get("daq"))
 
     settle = TrunkSettle()
     if top.get("settle") is not None:
@@ -379,6 +363,13 @@ class TrunkHardwareBackend(HeldSetpoint, RigBackend):
     def from_rig(cls, rig: str | Path | TrunkRig, robot=None) -> "TrunkHardwareBackend":
         return cls(rig if isinstance(rig, TrunkRig) else load_trunk_rig(rig), robot)
 
+    load_rig = staticmethod(load_trunk_rig)  # softenvs-hw: the loader of this kind of rig file
+
+    @staticmethod
+    def emulated_rig(rig, **kw) -> "TrunkEmulatedRig":
+        """This rig's devices emulated (``softenvs-hw emulate``; kw as :class:`TrunkEmulatedRig`)."""
+        return TrunkEmulatedRig(rig, **kw)
+
     def action_bounds(self) -> tuple[np.ndarray, np.ndarray]:
         """The manifold's limits (kPa, per chamber): the hardware env's action space."""
         m = self.rig.manifold
@@ -499,8 +490,6 @@ class TrunkHardwareBackend(HeldSetpoint, RigBackend):
         roles = {"base": mc.base, **{f"S{i + 1}": rid for i, rid in enumerate(mc.frames)}}
         frame, bodies = self.mocap.rigid_bodies(roles)
         if getattr(self, "daq", None) is None:
-            from .daq import open_daq
-
             self.daq = open_daq(dq)  # the NatNet device, or NI-DAQmx on this host (hw_bridge/daq.py)
         V = self.daq.read_volts(frame, self.mocap.where)
         b = bodies["base"]
@@ -592,6 +581,15 @@ class TrunkEmulatedRig(EmulatedRigBase):
     def tracker(self):
         """The NatNet emulator (named like EmulatedRig's tracker for ``softenvs-hw emulate``)."""
         return self.mocap
+
+    def serving(self) -> str:
+        """Where the emulated devices are (``softenvs-hw emulate``'s first line)."""
+        return f"manifold on {self.regulator.port}, NatNet on 127.0.0.1:{self.mocap.port}"
+
+    def stopped(self) -> str:
+        """What the emulated devices received (``softenvs-hw emulate``'s last line)."""
+        return (f"the manifold received {len(self.regulator.received)} line(s), NatNet served {self.mocap.frames_sent} "
+                f"frame(s) to {len(self.mocap.clients)} client(s)")
 
     def _point(self, doc: dict) -> None:
         """The manifold's pty and the NatNet emulator's loopback address (unicast)."""

@@ -17,8 +17,7 @@ from .registration import ENVS
 
 
 def _env_class(env_id: str):
-    mod, name = ENVS[env_id][0].split(":")
-    return getattr(importlib.import_module(mod), name)
+    return ENVS[env_id].env_class()
 
 
 def env_info(env_id: str) -> dict:

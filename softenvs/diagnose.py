@@ -24,7 +24,7 @@ import multiprocessing as mp
 import numpy as np
 
 from .effects import REGISTRY
-from .fit import Calibrator, FitResult, rmse, start_from
+from .fit import Calibrator, FitResult, noise_floor_mm, rmse, start_from
 from .logs import Log
 
 SIGNATURE_TEXT = {
@@ -132,18 +132,6 @@ def correlations(residual: np.ndarray, log: Log, max_lag: int = 20) -> dict:
     xc = [float(np.sum(du[:n - k] * r[k:]) / den) for k in range(max_lag + 1)]
     return {"lags": list(range(max_lag + 1)), "autocorrelation": ac, "cross_correlation": xc,
             "band95": float(1.96 / np.sqrt(n))}
-
-
-def noise_floor_mm(log: Log) -> float:
-    """3D RMS noise (mm) from sample-to-sample differences late in each hold."""
-    since = log.samples_since_change()
-    P = log.positions()
-    k = np.nonzero(since[1:] >= 3)[0] + 1
-    k = k[since[k - 1] >= 2]
-    if len(k) < 5:
-        return float("nan")
-    d = P[k] - P[k - 1]
-    return float(np.sqrt(np.mean(np.sum(d**2, axis=-1)) / 2))
 
 
 def data_checks(log: Log, robot) -> dict:

@@ -120,6 +120,18 @@ def rmse(err: np.ndarray) -> float:
     return float(np.sqrt(np.mean(np.sum(err**2, axis=-1))))
 
 
+def noise_floor_mm(log: Log) -> float:
+    """3D RMS noise (mm) from sample-to-sample differences late in each hold."""
+    since = log.samples_since_change()
+    P = log.positions()
+    k = np.nonzero(since[1:] >= 3)[0] + 1
+    k = k[since[k - 1] >= 2]
+    if len(k) < 5:
+        return float("nan")
+    d = P[k] - P[k - 1]
+    return float(np.sqrt(np.mean(np.sum(d**2, axis=-1)) / 2))
+
+
 @dataclass
 class FitResult:
     env: str
@@ -301,8 +313,6 @@ class Calibrator:
         R, t = kabsch(st, mt)
         sim_pos = s @ R.T + t
         err = sim_pos - self.meas
-        from .diagnose import noise_floor_mm
-
         floor = noise_floor_mm(self.log)  # 3D RMS from sample-to-sample jitter late in holds
         noise = floor / np.sqrt(3) if np.isfinite(floor) else rmse(err[self.train]) / np.sqrt(3)
         measurement = Measurement(t * 1e-3, _rotvec(R), float(noise) * 1e-3)
@@ -351,4 +361,4 @@ def start_from(result: FitResult) -> dict:
             "effects": {e.name: e.to_dict() for e in result.effects}}
 
 
-__all__ = ["Calibrator", "FitResult", "fit_model", "split_mask", "rmse", "kabsch", "start_from"]
+__all__ = ["Calibrator", "FitResult", "fit_model", "split_mask", "rmse", "noise_floor_mm", "kabsch", "start_from"]

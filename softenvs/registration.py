@@ -1,17 +1,123 @@
-"""Environment registration (string entry points: nothing heavy is imported until make)."""
+"""Environment registration: one :class:`Robot` entry per env id (string entry points: nothing
+heavy is imported until an entry is resolved or gym.make runs).
+
+Each entry names what the rest of the package reads about the env: its class, its measurement-loop
+adapter (softenvs.loop), its hardware backend (a softenvs.hw class, imported only on
+``backend="hardware"``), the kind of rig it runs on (softenvs-hw) and its RL reaching task
+(softenvs.agents.rl.tasks). A new robot is its folder under softenvs/robots/ plus one entry.
+"""
 
 from __future__ import annotations
 
+import importlib
+from dataclasses import dataclass, field
+from types import MappingProxyType
+from typing import Any, Mapping
+
 import gymnasium as gym
 
-ENVS = {
-    "SoftPneumatic2Seg-v0": ("softenvs.robots.pneumatic.env:SoftPneumaticEnv", {"n_segments": 2}),
-    "SoftPneumatic1Seg-v0": ("softenvs.robots.pneumatic.env:SoftPneumaticEnv", {"n_segments": 1}),
-    "PaulSegment-v0": ("softenvs.robots.paul_segment.env:PaulSegmentEnv", {}),
-    "FiberSPA-v0": ("softenvs.robots.fiber_spa.env:FiberSPAEnv", {}),
-    "TrunkArm-v0": ("softenvs.robots.trunk_arm.env:TrunkArmEnv", {}),
-    "ScissorDTPM-v0": ("softenvs.robots.scissor_dtpm.env:ScissorDTPMEnv", {}),
+
+def resolve(entry: str) -> Any:
+    """The object a ``"module:name"`` string names (imports the module)."""
+    mod, _, name = entry.partition(":")
+    if not mod or not name:
+        raise ValueError(f"entry point {entry!r} is not 'module:name'")
+    return getattr(importlib.import_module(mod), name)
+
+
+@dataclass(frozen=True)
+class Robot:
+    """One env id's registration. ``env``/``loop``/``hardware``: "module:Class" of the env, its
+    loop adapter and its hardware backend (None: none); ``rig_kind``: the softenvs-hw rig it
+    runs on ("regulator": regulators + tracker; "paul", "dtpm", "trunk": the robot's own rig,
+    also the alias of its data-collection protocol); ``rl_task``: the fields of
+    softenvs.agents.rl.tasks.Task (None: no reaching task)."""
+
+    env: str
+    kwargs: Mapping[str, Any] = field(default_factory=dict)
+    loop: str | None = None
+    hardware: str | None = None
+    rig_kind: str | None = None
+    rl_task: Mapping[str, Any] | None = None
+    max_episode_steps: int = 50
+
+    def __post_init__(self):
+        object.__setattr__(self, "kwargs", MappingProxyType(dict(self.kwargs)))
+        if self.rl_task is not None:
+            object.__setattr__(self, "rl_task", MappingProxyType(dict(self.rl_task)))
+
+    def env_class(self) -> type:
+        return resolve(self.env)
+
+    def adapter_class(self) -> type | None:
+        return None if self.loop is None else resolve(self.loop)
+
+    def hardware_class(self) -> type | None:
+        return None if self.hardware is None else resolve(self.hardware)
+
+
+_PNEU = "softenvs.robots.pneumatic.env:SoftPneumaticEnv"
+_HW_REGULATOR = "softenvs.hw.backend:HardwareBackend"
+
+ENVS: dict[str, Robot] = {
+    "SoftPneumatic2Seg-v0": Robot(_PNEU, {"n_segments": 2}, hardware=_HW_REGULATOR, rig_kind="regulator",
+                                  rl_task={"achieved": "pos:7:10", "goal": (14, 17)}),  # distal tip
+    "SoftPneumatic1Seg-v0": Robot(_PNEU, {"n_segments": 1}, hardware=_HW_REGULATOR, rig_kind="regulator",
+                                  rl_task={"achieved": "pos:0:3", "goal": (7, 10)}),
+    "PaulSegment-v0": Robot("softenvs.robots.paul_segment.env:PaulSegmentEnv",
+                            loop="softenvs.robots.paul_segment.loop:PaulAdapter",
+                            hardware="softenvs.hw.paul:PaulHardwareBackend", rig_kind="paul",
+                            rl_task={"achieved": "pos:3:6", "goal": (6, 9), "ik_low": 0.0}),
+    "FiberSPA-v0": Robot("softenvs.robots.fiber_spa.env:FiberSPAEnv", hardware=_HW_REGULATOR,
+                         rig_kind="regulator",
+                         rl_task={"achieved": "axis:3", "goal": (7, 10), "error_key": "reward_angle",
+                                  "unit": "deg"}),
+    "TrunkArm-v0": Robot("softenvs.robots.trunk_arm.env:TrunkArmEnv",
+                         loop="softenvs.robots.trunk_arm.loop:TrunkAdapter",
+                         hardware="softenvs.hw.trunk:TrunkHardwareBackend", rig_kind="trunk",
+                         rl_task={"achieved": "pos:14:17", "goal": (33, 36)}),  # end of segment 3
+    "ScissorDTPM-v0": Robot("softenvs.robots.scissor_dtpm.env:ScissorDTPMEnv",
+                            loop="softenvs.robots.scissor_dtpm.loop:DtpmAdapter",
+                            hardware="softenvs.hw.dtpm:DtpmHardwareBackend", rig_kind="dtpm",
+                            rl_task={"achieved": "pos:0:2", "goal": (5, 7)}),  # platform midpoint
 }
+
+
+def robot(env_id: str) -> Robot:
+    """The entry of ``env_id``; ValueError naming the known ids otherwise."""
+    if env_id not in ENVS:
+        raise ValueError(f"unknown env {env_id!r}; choose one of {', '.join(ENVS)}")
+    return ENVS[env_id]
+
+
+def hardware_for(env_id: str) -> str:
+    """"module:Class" of the hardware backend of ``env_id`` (for envs/base.select_backend)."""
+    r = robot(env_id)
+    if r.hardware is None:
+        raise ValueError(f"{env_id} has no hardware backend")
+    return r.hardware
+
+
+def adapter_class(env_id: str) -> type:
+    """The loop adapter class of ``env_id`` (imports it); ValueError if it has none."""
+    r = robot(env_id)
+    if r.loop is None:
+        raise ValueError(f"{env_id} has no measurement-loop adapter")
+    return r.adapter_class()
+
+
+def register(env_id: str, entry: Robot) -> None:
+    """Add ``entry`` under ``env_id`` (ENVS and gymnasium's registry); ValueError if taken."""
+    if env_id in ENVS:
+        raise ValueError(f"{env_id!r} is already registered")
+    ENVS[env_id] = entry
+    _gym_register(env_id, entry)
+
+
+def _gym_register(env_id: str, entry: Robot) -> None:
+    if env_id not in gym.registry:
+        gym.register(id=env_id, entry_point=entry.env, kwargs=dict(entry.kwargs),
+                     max_episode_steps=entry.max_episode_steps)
 
 
 def loop_robot(env_id: str):
@@ -20,41 +126,32 @@ def loop_robot(env_id: str):
     An env class joins the measurement loop by defining ``loop_robot(**env_kwargs)`` (a
     classmethod returning its RobotSpec); ValueError names the env otherwise.
     """
-    import importlib
-
     if env_id not in ENVS:
         raise ValueError(f"unknown env {env_id!r}; choose one of {', '.join(loop_env_ids())}")
-    entry, kwargs = ENVS[env_id]
-    mod, name = entry.split(":")
-    cls = getattr(importlib.import_module(mod), name)
+    entry = ENVS[env_id]
+    cls = entry.env_class()
     if not hasattr(cls, "loop_robot"):
         raise ValueError(f"{env_id} does not support replay/compare/calibrate/diagnose yet; "
                          f"choose one of {', '.join(loop_env_ids())}")
-    return cls.loop_robot(**kwargs)
+    return cls.loop_robot(**entry.kwargs)
 
 
 def loop_effect_defaults(env_id: str) -> dict:
     """Robot-specific effect parameters (e.g. a seed's measured values) that ``synth`` uses when
     an effect is named without parameters: the env class's ``loop_effect_defaults`` mapping."""
-    import importlib
-
-    mod, name = ENVS[env_id][0].split(":")
-    return dict(getattr(getattr(importlib.import_module(mod), name), "loop_effect_defaults", {}))
+    return dict(getattr(robot(env_id).env_class(), "loop_effect_defaults", {}))
 
 
 def loop_env_ids() -> list[str]:
     """Env ids whose class defines ``loop_robot`` (imports the env modules)."""
-    import importlib
-
-    out = []
-    for env_id, (entry, _) in ENVS.items():
-        mod, name = entry.split(":")
-        if hasattr(getattr(importlib.import_module(mod), name), "loop_robot"):
-            out.append(env_id)
-    return out
+    return [env_id for env_id, entry in ENVS.items() if hasattr(entry.env_class(), "loop_robot")]
 
 
 def register_envs() -> None:
-    for env_id, (entry, kwargs) in ENVS.items():
-        if env_id not in gym.registry:
-            gym.register(id=env_id, entry_point=entry, kwargs=kwargs, max_episode_steps=50)
+    """Register every entry of ENVS with gymnasium (string entry points, nothing imported)."""
+    for env_id, entry in ENVS.items():
+        _gym_register(env_id, entry)
+
+
+__all__ = ["Robot", "ENVS", "resolve", "robot", "hardware_for", "adapter_class", "register",
+           "register_envs", "loop_robot", "loop_effect_defaults", "loop_env_ids"]

@@ -40,9 +40,10 @@ from dataclasses import dataclass, field  # noqa: E402
 
 import numpy as np  # noqa: E402
 
+from .tasks import TASKS  # noqa: E402
+
 QUICK_ENVS = ("SoftPneumatic1Seg-v0", "PaulSegment-v0")
-ALL_ENVS = ("SoftPneumatic2Seg-v0", "SoftPneumatic1Seg-v0", "PaulSegment-v0", "FiberSPA-v0",
-            "TrunkArm-v0", "ScissorDTPM-v0")
+ALL_ENVS = tuple(TASKS)  # every registered env with a reaching task (softenvs.registration)
 
 
 # why an env has no seed learned-IK row
@@ -169,6 +170,15 @@ def table(rows: list[dict]) -> str:
         if last and env_id in SEED_PIPELINES and SEED_PIPELINES[env_id] is None:
             lines.append(f"| {s} | no seed IK pipeline: {NO_SEED_PIPELINE[env_id]} | | | | |")
     return "\n".join(lines)
+
+
+def bench(cfg, verbose: bool) -> list[dict]:
+    """Entry of softenvs.agents.bench: ``cfg`` is its Config (softenvs.agents.benchkit); the quick
+    RLConfig when its n_train is below the full default."""
+    from softenvs.agents.benchkit import is_quick, note
+
+    rl = RLConfig.quick_cfg(cfg.seed) if is_quick(cfg) else RLConfig(seed=cfg.seed)
+    return run(rl, verbose, note)
 
 
 def main(argv=None) -> int:

@@ -12,16 +12,23 @@ observation, its unit and the env's reward key. ``RLTask`` wraps the env for Sta
   random command scores about -1 and the target 0);
 - action: the env's box rescaled to [-1, 1] (gymnasium's RescaleAction, outside this class).
 
-``info["task_error"]`` carries the env's error in SI (m, or rad for FiberSPA-v0).
+``info["task_error"]`` carries the env's error in SI (m, or rad for FiberSPA-v0). Each env's
+Task fields are its softenvs.registration entry's ``rl_task``.
 """
 
 from __future__ import annotations
 
+from collections.abc import Mapping
+from collections.abc import Mapping
 from dataclasses import dataclass
 from functools import lru_cache
 
 import gymnasium as gym
 import numpy as np
+
+from softenvs.registration import ENVS
+
+from softenvs.registration import ENVS
 
 
 @dataclass(frozen=True)
@@ -39,14 +46,24 @@ class Task:
     ik_low: float = -1.0
 
 
-TASKS: dict[str, Task] = {
-    "SoftPneumatic2Seg-v0": Task("pos:7:10", (14, 17)),      # distal tip
-    "SoftPneumatic1Seg-v0": Task("pos:0:3", (7, 10)),
-    "PaulSegment-v0": Task("pos:3:6", (6, 9), ik_low=0.0),
-    "FiberSPA-v0": Task("axis:3", (7, 10), error_key="reward_angle", unit="deg"),
-    "TrunkArm-v0": Task("pos:14:17", (33, 36)),              # end of segment 3
-    "ScissorDTPM-v0": Task("pos:0:2", (5, 7)),               # platform midpoint (X, Y)
-}
+class _Tasks(Mapping):
+    """env id -> its Task: the ``rl_task`` of every softenvs.registration entry that has one
+    (read live, so a newly registered robot is here too)."""
+
+    def __getitem__(self, env_id: str) -> Task:
+        entry = ENVS.get(env_id)
+        if entry is None or entry.rl_task is None:
+            raise KeyError(env_id)
+        return Task(**entry.rl_task)
+
+    def __iter__(self):
+        return iter([env_id for env_id, entry in ENVS.items() if entry.rl_task is not None])
+
+    def __len__(self) -> int:
+        return sum(1 for _ in self)
+
+
+TASKS: Mapping[str, Task] = _Tasks()
 
 
 def task_for(env_id: str) -> Task:

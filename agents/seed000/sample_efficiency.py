@@ -206,14 +206,17 @@ def plot_curves(curves: dict, path):
     return path
 
 
-def bench(cfg, verbose: bool, note=lambda s: None) -> list[dict]:
+def bench(cfg, verbose: bool, note=None) -> list[dict]:
     """``python -m softenvs.agents.bench sample-efficiency [--quick] [--seed S] [--hysteresis BAR]``
-    (``cfg``: the bench Config; quick when its n_train is below the default)."""
-    from softenvs.agents.bench import Config
+    (``cfg``: the bench Config; quick when its n_train is below the default; ``note``: progress
+    lines, default benchkit.note)."""
+    from softenvs.agents.benchkit import is_quick
+    from softenvs.agents.benchkit import note as bench_note
 
     from .sim2real import plot_dir
 
-    quick = cfg.n_train < Config().n_train
+    note = note or bench_note
+    quick = is_quick(cfg)
     scfg = SampleEffConfig.quick(cfg.seed) if quick else SampleEffConfig(seed=cfg.seed)
     scfg.hysteresis_bar = cfg.hysteresis_bar
     out = plot_dir() / ("sample_efficiency_quick.png" if quick else "sample_efficiency.png")

@@ -296,15 +296,17 @@ def plot_dir() -> Path:
     return Path(os.environ.get("AGENTS_PLOT_DIR") or Path(tempfile.gettempdir()) / "agents_bench")
 
 
-def bench(cfg, verbose: bool, note=lambda s: None) -> list[dict]:
+def bench(cfg, verbose: bool, note=None) -> list[dict]:
     """``python -m softenvs.agents.bench sim2real [--quick] [--seed S]`` (``cfg``: the bench Config; quick
-    when its n_train is below the default). Exits with status 2 and one line where the
-    korn2026 data are absent."""
+    when its n_train is below the default; ``note``: progress lines, default benchkit.note). Exits
+    with status 2 and one line where the korn2026 data are absent."""
     import sys
 
-    from softenvs.agents.bench import Config
+    from softenvs.agents.benchkit import is_quick
+    from softenvs.agents.benchkit import note as bench_note
 
-    quick = cfg.n_train < Config().n_train
+    note = note or bench_note
+    quick = is_quick(cfg)
     if find_log() is None:
         print(f"softenvs.agents.bench sim2real: the korn2026 P log is not under {DATA}", file=sys.stderr)
         raise SystemExit(2)

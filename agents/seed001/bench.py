@@ -88,9 +88,9 @@ def run(n_train: int = 700, n_targets: int = 40, seed: int = 0, verbose: bool = 
 def bench(cfg, verbose: bool) -> list[dict]:
     """Entry of softenvs.agents.bench: ``cfg`` is its Config; quick when its n_train is below the full
     default (Config.quick), then 250 training points instead of 700."""
-    from softenvs.agents.bench import Config, note
+    from softenvs.agents.benchkit import is_quick, note
 
-    quick = cfg.n_train < Config().n_train
+    quick = is_quick(cfg)
     return run(n_train=250 if quick else 700, seed=cfg.seed, verbose=verbose, note=note)
 
 

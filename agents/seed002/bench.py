@@ -265,4 +265,12 @@ def run(quick: bool = False, seed: int = 0, verbose: bool = False, note=print,
     return rows
 
 
-__all__ = ["run", "Config002", "training_set", "robust_synth"]
+def bench(cfg, verbose: bool) -> list[dict]:
+    """Entry of softenvs.agents.bench: ``cfg`` is its Config (softenvs.agents.benchkit); quick when its
+    n_train is below the full default."""
+    from softenvs.agents.benchkit import is_quick, note
+
+    return run(quick=is_quick(cfg), seed=cfg.seed, verbose=verbose, note=note)
+
+
+__all__ = ["bench", "run", "Config002", "training_set", "robust_synth"]

@@ -98,4 +98,12 @@ def run(quick: bool = False, seed: int = 0, verbose: bool = False, note=print,
     return rows
 
 
-__all__ = ["run", "Config003", "datasets", "robust_synth", "GRID1", "GRID2"]
+def bench(cfg, verbose: bool) -> list[dict]:
+    """Entry of softenvs.agents.bench: ``cfg`` is its Config (softenvs.agents.benchkit); quick when its
+    n_train is below the full default."""
+    from softenvs.agents.benchkit import is_quick, note
+
+    return run(quick=is_quick(cfg), seed=cfg.seed, verbose=verbose, note=note)
+
+
+__all__ = ["bench", "run", "Config003", "datasets", "robust_synth", "GRID1", "GRID2"]

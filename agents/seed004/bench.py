@@ -68,9 +68,9 @@ def run(n_char: int = 1500, seed: int = 0, rate_hz: float = 20.0, period_s: floa
 def bench(cfg, verbose: bool) -> list[dict]:
     """Entry of softenvs.agents.bench: quick (600 characterisation commands instead of 1500) when the
     Config's n_train is below the full default (Config.quick)."""
-    from softenvs.agents.bench import Config, note
+    from softenvs.agents.benchkit import is_quick, note
 
-    quick = cfg.n_train < Config().n_train
+    quick = is_quick(cfg)
     return run(n_char=600 if quick else 1500, seed=cfg.seed, note=note)
 
 

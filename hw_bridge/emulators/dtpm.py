@@ -22,7 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .. import dtpm
+from .. import linecodec
 from ._line import LineDevice
 
 __all__ = ["DtpmEmulator", "ReceivedDtpmLine"]
@@ -42,8 +42,8 @@ class ReceivedDtpmLine:
 class DtpmEmulator(LineDevice):
     """The DT1 controller of ``rig`` (a :class:`~softenvs.hw.dtpm.DtpmRig`) on a pty, driven by a ScissorSim."""
 
-    decode = staticmethod(dtpm.decode)
-    encode = staticmethod(dtpm.encode)
+    decode = staticmethod(linecodec.decode)
+    encode = staticmethod(linecodec.encode)
     record_type = ReceivedDtpmLine
     value_verb = "PWM"
     log_device = "dtpm"
@@ -91,7 +91,7 @@ class DtpmEmulator(LineDevice):
             load_dg = int(np.clip(round(load * 1e4), 0, 3500))
             self.reply("ACK", seq, [self.state, int(counts[0]), int(counts[1]), load_dg])
         elif verb == "PING":
-            self.reply("ACK", seq, [dtpm.DT1_VERSION, 2, *self.min_us, *self.max_us, self.rig.counts_per_rev])
+            self.reply("ACK", seq, [linecodec.DT1_VERSION, 2, *self.min_us, *self.max_us, self.rig.counts_per_rev])
         elif verb == "ESTOP":
             self.state = "ESTOP"
             self.reply("ACK", seq)

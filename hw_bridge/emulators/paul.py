@@ -26,7 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .. import paul
+from .. import linecodec
 from ..protocol import ProtocolError
 from ._line import LineDevice, check_switches
 
@@ -60,8 +60,8 @@ class ReceivedPaulLine:
 class PaulValveEmulator(LineDevice):
     """PV1 valve controller on a pty: valve times clamped to +-``t_max_ms`` (ms), cords from ``sim``."""
 
-    decode = staticmethod(paul.decode_pv1)
-    encode = staticmethod(paul.encode_pv1)
+    decode = staticmethod(linecodec.decode_pv1)
+    encode = staticmethod(linecodec.encode_pv1)
     record_type = ReceivedPaulLine
     value_verb = "PULSE"
     log_device = "valves"
@@ -188,7 +188,7 @@ class PaulCameraEmulator:
                     continue
                 self.requests += 1
                 try:
-                    msg = paul.decode_ct1(data)
+                    msg = linecodec.decode_ct1(data)
                 except ProtocolError:
                     continue
                 f = self.faults
@@ -206,8 +206,8 @@ class PaulCameraEmulator:
                         tip = self.sim.tip_poses()[0][0]
                         if self.noise and self.sim.measurement.noise_m > 0:
                             tip = tip + self.sim.rng.normal(0.0, self.sim.measurement.noise_m, 3)
-                    fields_ = [frame, "OK", *(int(round(x / paul.TIP_UNIT_M)) for x in tip)]
-                line = paul.encode_ct1("ACK", msg.seq, fields_)
+                    fields_ = [frame, "OK", *(int(round(x / linecodec.TIP_UNIT_M)) for x in tip)]
+                line = linecodec.encode_ct1("ACK", msg.seq, fields_)
                 if f.garble_replies > 0:
                     f.garble_replies -= 1
                     line = line[:-4] + b"*00\n" if not line.endswith(b"*00\n") else line[:-4] + b"*01\n"

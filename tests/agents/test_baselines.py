@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from scipy.optimize import approx_fprime
 
-from softenvs.agents.bench import execute, make_env, make_sim
+from softenvs.agents.seed000.bench import execute, make_env, make_sim
 from softenvs.agents.seed000 import FNN, GaussianProcess, GeometricIK
 from softenvs.agents.seed000.baselines import allocate_moment, chamber_directions, gp_nll
 from softenvs.replay import synth

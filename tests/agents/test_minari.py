@@ -11,7 +11,7 @@ pytest.importorskip("minari")
 import minari  # noqa: E402
 
 import softenvs  # noqa: E402,F401  (registers the envs)
-from softenvs.agents.bench import make_sim  # noqa: E402
+from softenvs.agents.seed000.bench import make_sim  # noqa: E402
 from softenvs.cli import main  # noqa: E402
 from softenvs.minari_io import MinariIOError, export_log, read_log  # noqa: E402
 from softenvs.replay import synth  # noqa: E402

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from softenvs.agents.bench import execute, make_env, make_sim, reachable_targets
+from softenvs.agents.seed000.bench import execute, make_env, make_sim, reachable_targets
 from softenvs.agents.seed000 import RSCC
 from softenvs.replay import synth
 from fixtures_seed000 import logs2  # noqa: F401  (pytest fixtures)

@@ -10,6 +10,9 @@ from ...envs.base import SoftRobotEnv, parse_effects, select_backend
 from . import effects as _effects  # noqa: F401  (registers the "paul" effects)
 from . import spec as pspec
 from .sim import PaulSimulator
+from ...registration import adapter_class, hardware_for
+
+ENV_ID = "PaulSegment-v0"
 
 
 class PaulSegmentEnv(SoftRobotEnv):
@@ -102,12 +105,11 @@ class PaulSegmentEnv(SoftRobotEnv):
         make = lambda: PaulSimulator(robot, parse_effects(effects, robot))  # noqa: E731
         if model is not None:  # the fitted robot (n_links kept) and the file's effects
             from ...loop.model import env_setup
-            from .loop import PaulAdapter
 
-            robot, make = env_setup(model, PaulAdapter(robot), effects, backend)
+            robot, make = env_setup(model, adapter_class(ENV_ID)(robot), effects, backend)
             effects = None
         sim, hw = select_backend(backend, rig, effects, robot, make,
-                                 "softenvs.hw.paul:PaulHardwareBackend")
+                                 hardware_for(ENV_ID))
         super().__init__(sim, step_mode, settle_time, control_period, render_mode,
                          invalid_action=invalid_action)
         self.robot = robot

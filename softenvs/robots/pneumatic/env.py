@@ -106,9 +106,9 @@ class SoftPneumaticEnv(SoftRobotEnv):
         robot = _robot_for(n_segments, n_links, robot)
         check_spec(robot, str(model) if model is not None else where, "robot.")
         if backend == "hardware":
-            from softenvs.hw.backend import HardwareBackend  # the real devices (see hw_bridge/)
+            from ...registration import hardware_for, resolve  # the real devices (hw_bridge/)
 
-            sim = HardwareBackend.from_rig(rig, robot)
+            sim = resolve(hardware_for(where)).from_rig(rig, robot)
             noise = False  # measured poses already carry the tracker's noise
         else:
             sim = Simulator(robot, parse_effects(effects, robot), measurement)

@@ -11,6 +11,9 @@ from . import effects as _effects  # noqa: F401  (registers the "dtpm" effects)
 from . import kinematics as K
 from . import spec as dspec
 from .sim import LOAD_RANGE_KG, Measurement, ScissorSim
+from ...registration import adapter_class, hardware_for
+
+ENV_ID = "ScissorDTPM-v0"
 
 
 class ScissorDTPMEnv(SoftRobotEnv):
@@ -88,14 +91,13 @@ class ScissorDTPMEnv(SoftRobotEnv):
         make = None
         if model is not None:  # the fitted offsets and the file's effects
             from ...loop.model import env_setup
-            from .loop import DtpmAdapter
 
-            robot, make = env_setup(model, DtpmAdapter(robot), effects, backend)
+            robot, make = env_setup(model, adapter_class(ENV_ID)(robot), effects, backend)
             effects = None
         effs = parse_effects(effects, robot)
         sim, hw = select_backend(backend, rig, effects, robot,
                                  make or (lambda: ScissorSim(robot, effs, Measurement())),
-                                 "softenvs.hw.dtpm:DtpmHardwareBackend")
+                                 hardware_for(ENV_ID))
         super().__init__(sim, step_mode, settle_time, control_period, render_mode,
                          invalid_action=invalid_action)
         self.robot = robot

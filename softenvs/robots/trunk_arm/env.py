@@ -9,6 +9,9 @@ from gymnasium import spaces
 from ...envs.base import SoftRobotEnv, parse_effects, select_backend
 from . import spec as tspec
 from .sim import TrunkSimulator
+from ...registration import adapter_class, hardware_for
+
+ENV_ID = "TrunkArm-v0"
 
 
 class TrunkArmEnv(SoftRobotEnv):
@@ -89,12 +92,11 @@ class TrunkArmEnv(SoftRobotEnv):
         make = lambda: TrunkSimulator(robot, parse_effects(effects, robot))  # noqa: E731
         if model is not None:  # the fitted arm and strips (n_links kept), the file's effects
             from ...loop.model import env_setup
-            from .loop import TrunkAdapter
 
-            robot, make = env_setup(model, TrunkAdapter(robot), effects, backend)
+            robot, make = env_setup(model, adapter_class(ENV_ID)(robot), effects, backend)
             effects = None
         sim, hw = select_backend(backend, rig, effects, robot, make,
-                                 "softenvs.hw.trunk:TrunkHardwareBackend")
+                                 hardware_for(ENV_ID))
         super().__init__(sim, step_mode, settle_time, control_period, render_mode,
                          invalid_action=invalid_action)
         self.robot = robot

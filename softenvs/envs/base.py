@@ -37,6 +37,12 @@ BACKEND_PROTOCOL = """What an env needs from its backend (the simulator and ever
 """
 
 
+#: position bounds of every observation: per axis +- REACH_MARGIN times the robot's reach (the
+#: rest length of the chain from the observation's base frame to the farthest tracked point);
+#: the margin covers axial stretch (soft segments lengthen 10-30 %), fitted frame offsets and noise
+REACH_MARGIN = 1.5
+
+
 def parse_effects(effects, robot) -> list[Effect]:
     """None | "all" | "name" | [names] | {name: {param: value}} -> effect instances."""
     if effects is None:
@@ -98,17 +104,43 @@ class SoftRobotEnv(gym.Env):
     Every env: actions must be real numbers (str, bytes, bool, complex or object arrays raise
     TypeError); ``step``/``reset`` after ``close`` raise RuntimeError; on a backend with
     ``action_bounds()`` (a hardware rig) the Box a subclass assigns to ``action_space`` is
-    replaced by the rig's limits."""
+    replaced by the rig's limits.
+
+    Learning conventions (``gym.make`` arguments of every env):
+
+    - ``action_space="native"`` (default: the robot's units, bar, ms, kPa, us) or
+      ``"normalized"``: the exposed space is Box(-1, 1, float32) and an action ``a`` is sent as
+      ``lo + (a + 1) (hi - lo) / 2`` on the native bounds (on hardware the rig file's limits, so
+      +-1 never exceeds them). ``invalid_action`` acts in normalized units (clip to [-1, 1] with
+      one warning, or raise) before the map; ``native_action_space`` is the native Box and
+      ``info`` keeps reporting native units. Equivalent to Gymnasium's
+      ``RescaleAction(env, -1, 1)`` on a native env.
+    - ``observation="flat"`` (default: the env's vector) or ``"goal"``: a ``spaces.Dict`` with
+      ``observation`` (the flat vector without its trailing goal), ``achieved_goal`` (what the
+      reward measures: tip/platform position in m, or the tip direction) and ``desired_goal`` (the
+      target), with Gymnasium-Robotics' ``compute_reward(achieved_goal, desired_goal, info)``
+      (vectorised over leading batch axes, equal to the step reward), ``compute_terminated`` and
+      ``compute_truncated`` (all False: episodes end only by ``TimeLimit``) for HER; these three
+      exist in goal mode only (SB3 takes any env with ``compute_reward`` for a goal env).
+    """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 20}
     #: unit of the action, for messages (subclasses: "kPa", "ms", "us")
     action_unit = "bar"
     _closed = False
     _rig_bounds = None  # (low, high) float64 from the backend's action_bounds(), if it has them
+    _normalized = False  # action_space="normalized": Box(-1, 1) mapped onto _native_bounds
+    _native_bounds = None  # (low, high) float64 the normalized action maps onto
+    _goal_obs = False  # observation="goal": a Dict observation (see _out)
+    #: length of the goal at the end of the flat observation, and how the reward measures it:
+    #: "distance" (reward = -||achieved - desired||, m) or "angle" (-arccos(achieved . desired))
+    goal_dim = 3
+    goal_metric = "distance"
 
     def __init__(self, sim, step_mode: str = "quasistatic", settle_time: float = 2.0,
                  control_period: float = 0.05, render_mode: str | None = None,
-                 width: int = 480, height: int = 360, invalid_action: str = "clip"):
+                 width: int = 480, height: int = 360, invalid_action: str = "clip",
+                 action_space: str = "native", observation: str = "flat"):
         if step_mode not in ("quasistatic", "dynamic"):
             raise ValueError(f"step_mode must be 'quasistatic' or 'dynamic', got {step_mode!r}")
         if render_mode not in (None, "rgb_array"):
@@ -117,6 +149,16 @@ class SoftRobotEnv(gym.Env):
             raise ValueError("invalid_action must be 'clip' or 'raise'")
         if settle_time <= 0 or control_period <= 0:
             raise ValueError("settle_time and control_period must be positive (s)")
+        if action_space not in ("native", "normalized"):
+            raise ValueError(f"action_space must be 'native' or 'normalized', got {action_space!r}")
+        if observation not in ("flat", "goal"):
+            raise ValueError(f"observation must be 'flat' or 'goal', got {observation!r}")
+        self._normalized = action_space == "normalized"
+        self._goal_obs = observation == "goal"
+        if self._goal_obs:  # only then: SB3 takes any env with compute_reward for a GoalEnv
+            self.compute_reward = self._compute_reward
+            self.compute_terminated = self._compute_terminated
+            self.compute_truncated = self._compute_truncated
         self.sim = sim
         self.step_mode = step_mode
         self.settle_time = float(settle_time)
@@ -158,7 +200,57 @@ class SoftRobotEnv(gym.Env):
             hi_t = np.where(hi_t < hi, np.nextafter(hi_t, np.inf), hi_t)  # limits themselves
             space = gym.spaces.Box(lo_t.astype(space.dtype), hi_t.astype(space.dtype),
                                    space.shape, space.dtype)
+        self.native_action_space = space
+        if self._normalized and isinstance(space, gym.spaces.Box):
+            self._native_bounds = self._rig_bounds or (space.low.astype(float),
+                                                       space.high.astype(float))
+            space = gym.spaces.Box(-1.0, 1.0, space.shape, np.float32)
         self._action_space = space
+
+    @property
+    def observation_space(self) -> gym.spaces.Space:
+        return self._observation_space
+
+    @observation_space.setter
+    def observation_space(self, space: gym.spaces.Space) -> None:
+        """A subclass assigns its flat Box; with observation="goal" the Dict is built from it."""
+        self.flat_observation_space = space
+        if self._goal_obs and isinstance(space, gym.spaces.Box):
+            k = self.goal_dim
+            goal = gym.spaces.Box(space.low[-k:], space.high[-k:], dtype=space.dtype)
+            space = gym.spaces.Dict({
+                "observation": gym.spaces.Box(space.low[:-k], space.high[:-k], dtype=space.dtype),
+                "achieved_goal": goal, "desired_goal": goal})
+        self._observation_space = space
+
+    def _achieved_goal(self) -> np.ndarray:
+        """What the last reward measured (subclasses: tip/platform position or tip direction)."""
+        raise NotImplementedError
+
+    def _out(self, obs: np.ndarray):
+        """The observation as returned: the flat vector, or the goal Dict (observation="goal")."""
+        if not self._goal_obs:
+            return obs
+        k = self.goal_dim
+        return {"observation": obs[:-k].copy(),
+                "achieved_goal": np.array(self._achieved_goal(), dtype=obs.dtype),
+                "desired_goal": obs[-k:].copy()}
+
+    def _compute_reward(self, achieved_goal, desired_goal, info=None):
+        """The step reward for goals with any leading batch axes (Gymnasium-Robotics GoalEnv):
+        minus the distance (m), or minus the angle (rad) for direction goals."""
+        a, d = np.asarray(achieved_goal, float), np.asarray(desired_goal, float)
+        if self.goal_metric == "angle":
+            return -np.arccos(np.clip(np.sum(a * d, axis=-1), -1.0, 1.0))
+        return -np.sqrt(np.sum((a - d) ** 2, axis=-1))
+
+    def _compute_terminated(self, achieved_goal, desired_goal, info=None):
+        """False for every goal pair: these envs never terminate."""
+        return np.zeros(np.shape(achieved_goal)[:-1], dtype=bool)
+
+    def _compute_truncated(self, achieved_goal, desired_goal, info=None):
+        """False for every goal pair: truncation is TimeLimit's (max_episode_steps)."""
+        return np.zeros(np.shape(achieved_goal)[:-1], dtype=bool)
 
     def _check_action(self, action) -> np.ndarray:
         if self._closed:
@@ -173,7 +265,7 @@ class SoftRobotEnv(gym.Env):
         if not np.isfinite(a).all():  # array methods: a tenth of np.all's per-call cost
             raise ValueError(f"action contains NaN or inf: {a}")
         lo, hi = self.action_space.low, self.action_space.high
-        u = self.action_unit
+        u = "(normalized)" if self._normalized else self.action_unit
         if (a < lo).any() or (a > hi).any():
             if self.invalid_action == "raise":
                 raise ValueError(f"action {a} outside [{lo.min():g}, {hi.max():g}] {u}")
@@ -182,6 +274,9 @@ class SoftRobotEnv(gym.Env):
                               "(warned once per env)", stacklevel=3)
                 self._warned_clip = True
             a = np.clip(a, lo, hi)
+        if self._normalized:  # affine onto the native (rig) bounds, never beyond them
+            nlo, nhi = self._native_bounds
+            return np.clip(nlo + (a + 1.0) * (0.5 * (nhi - nlo)), nlo, nhi)
         if self._rig_bounds is not None:  # within the Box's float32 rounding of the rig limits
             a = np.clip(a, *self._rig_bounds)
         return a

@@ -7,6 +7,7 @@ import numpy as np
 from gymnasium import spaces
 
 from ...effects import Effect, registry_for
+from ...envs.base import REACH_MARGIN
 from ..pneumatic.env import SoftPneumaticEnv
 from . import kinematics
 from . import spec as fspec
@@ -66,11 +67,11 @@ class FiberSPAEnv(SoftPneumaticEnv):
     **Observation** (Box, float64), in the module's base frame (z along the straight module,
     pointing from the base to the tip; chamber 1 bends towards +y):
 
-    | index | quantity | unit |
-    |---|---|---|
-    | 0-2 | position of the tip EM sensor | m |
-    | 3-6 | orientation of the tip EM sensor, quaternion (w, x, y, z) | 1 |
-    | 7-9 | target tip direction (unit vector of the tip axis) | 1 |
+    | index | quantity | unit | bounds |
+    |---|---|---|---|
+    | 0-2 | position of the tip EM sensor | m | +- 1.5 x ``reach_m()`` (36 mm: foot, body, cap) |
+    | 3-6 | orientation of the tip EM sensor, quaternion (w, x, y, z) | 1 | [-1, 1] |
+    | 7-9 | target tip direction (unit vector of the tip axis) | 1 | [-1, 1] |
 
     Positions carry the measurement noise (``noise=True``, 0.05 mm per axis); orientations are
     noise-free. **Reward**: minus the angle between the tip axis and the target direction (rad),
@@ -78,6 +79,13 @@ class FiberSPAEnv(SoftPneumaticEnv):
     term. **Episode end**: never terminates; ``TimeLimit`` truncates after 50 steps.
     ``info["is_success"]`` is angle < ``success_tolerance`` (rad, default 1 deg; the seed's
     adaptive controller reaches 0.68-0.75 deg mean absolute error in theta).
+
+    **Learning** (SoftRobotEnv): ``action_space="normalized"`` exposes Box(-1, 1) mapped affinely
+    onto the action bounds above (the rig's limits on hardware; ``invalid_action`` then acts in
+    normalized units); ``observation="goal"`` returns a Dict: ``observation`` (the vector above
+    without the target), ``achieved_goal`` (the tip axis, a unit vector; ``compute_reward`` is minus
+    the angle, rad), ``desired_goal`` (the target), with a batched ``compute_reward`` equal to the
+    step reward (for HER).
 
     **Arguments**: ``step_mode`` "quasistatic" (default: command, ``settle_time`` = 2.0 s of
     effect evolution, static equilibrium by a chord-Newton solve) or "dynamic"
@@ -110,7 +118,8 @@ class FiberSPAEnv(SoftPneumaticEnv):
                  settle_time: float = 2.0, control_period: float = 0.05,
                  n_links: int | None = None, robot=None, noise: bool = True,
                  success_tolerance: float = float(np.deg2rad(1.0)),
-                 render_mode: str | None = None, invalid_action: str = "clip", **kwargs):
+                 render_mode: str | None = None, invalid_action: str = "clip",
+                 action_space: str = "native", observation: str = "flat", **kwargs):
         if kwargs.pop("n_segments", 1) != 1:
             raise ValueError("FiberSPA-v0 is one module: n_segments must be 1")
         if kwargs:
@@ -127,10 +136,11 @@ class FiberSPAEnv(SoftPneumaticEnv):
                          settle_time=settle_time, control_period=control_period,
                          n_links=n_links, robot=robot, noise=noise,
                          success_tolerance=success_tolerance, render_mode=render_mode,
-                         invalid_action=invalid_action)
-        lo = np.r_[np.full(3, -np.inf), -np.ones(4), -np.ones(3)]
-        self.observation_space = spaces.Box(lo, np.r_[np.full(3, np.inf), np.ones(7)],
-                                            dtype=np.float64)
+                         invalid_action=invalid_action, action_space=action_space,
+                         observation=observation)
+        b = REACH_MARGIN * self.reach_m()
+        lo = np.r_[np.full(3, -b), -np.ones(4), -np.ones(3)]
+        self.observation_space = spaces.Box(lo, -lo, dtype=np.float64)
         self.goal = np.array([0.0, 0.0, 1.0])
 
     #: seed 004's effect parameters, used by ``softenvs synth --env FiberSPA-v0 --effects ...``
@@ -138,6 +148,10 @@ class FiberSPAEnv(SoftPneumaticEnv):
     #: the env id and success_tolerance unit in validation messages (softenvs.validate)
     env_name = "FiberSPA-v0"
     success_unit = "rad"
+    goal_metric = "angle"  # the goal is a unit tip direction; reward = -angle to it
+
+    def _achieved_goal(self) -> np.ndarray:
+        return self._last_rot[:, 2]
 
     @classmethod
     def loop_robot(cls, **_) -> "fspec.RobotSpec":

@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 from gymnasium import spaces
 
-from ...envs.base import SoftRobotEnv, parse_effects, select_backend
+from ...envs.base import REACH_MARGIN, SoftRobotEnv, parse_effects, select_backend
 from . import effects as _effects  # noqa: F401  (registers the "paul" effects)
 from . import spec as pspec
 from .sim import PaulSimulator
@@ -39,11 +39,13 @@ class PaulSegmentEnv(SoftRobotEnv):
     **Observation** (Box, float64, shape (9,)), base frame (origin at the base face, z down the
     undeformed axis, x toward bladder 1):
 
-    | index | quantity | unit |
-    |---|---|---|
-    | 0-2 | voltage across stretch cord 1-3 (over bladder 1-3), read by the INA | V |
-    | 3-5 | camera-tracked tip position (end of the soft body) | m |
-    | 6-8 | current target of the tip | m |
+    | index | quantity | unit | bounds |
+    |---|---|---|---|
+    | 0-2 | voltage across stretch cord 1-3 (over bladder 1-3), read by the INA | V | [0, supply_v] (24 V) |
+    | 3-5 | camera-tracked tip position (end of the soft body) | m | +- 1.5 x ``reach_m()`` |
+    | 6-8 | current target of the tip | m | +- 1.5 x ``reach_m()`` |
+
+    ``reach_m()``: soft body and connector, 125 mm (``REACH_MARGIN`` 1.5 covers the stretch).
 
     A cord's voltage falls as it stretches (negative piezoresistivity). ``noise=True`` adds the
     INA noise (5 mV) and the camera noise (0.5 mm per axis).
@@ -52,6 +54,12 @@ class PaulSegmentEnv(SoftRobotEnv):
     same term. **Episode end**: never terminates; ``TimeLimit`` truncates after
     ``max_episode_steps`` (50). ``info["is_success"]`` is distance < ``success_tolerance``
     (default 5 mm, the seed's goal).
+
+    **Learning** (SoftRobotEnv): ``action_space="normalized"`` exposes Box(-1, 1) mapped affinely
+    onto the action bounds above (the rig's limits on hardware; ``invalid_action`` then acts in
+    normalized units); ``observation="goal"`` returns a Dict: ``observation`` (the vector above
+    without the target), ``achieved_goal`` (the tip position the reward uses, m), ``desired_goal``
+    (the target), with a batched ``compute_reward`` equal to the step reward (for HER).
 
     **Arguments**: ``step_mode`` "quasistatic" (default: the valves run, ``settle_time`` = 2.0 s
     passes, the static equilibrium is returned; settle_time must be >= 1 s, the longest valve
@@ -84,7 +92,8 @@ class PaulSegmentEnv(SoftRobotEnv):
                  control_period: float = 0.05, n_links: int | None = None, robot=None,
                  noise: bool = True, success_tolerance: float = 5e-3,
                  render_mode: str | None = None, invalid_action: str = "clip",
-                 backend: str = "sim", rig=None, model: str | None = None):
+                 backend: str = "sim", rig=None, model: str | None = None,
+                 action_space: str = "native", observation: str = "flat"):
         from ...validate import check_env_args, check_spec
 
         ok = check_env_args("PaulSegment-v0", settle_time=settle_time,
@@ -111,7 +120,8 @@ class PaulSegmentEnv(SoftRobotEnv):
         sim, hw = select_backend(backend, rig, effects, robot, make,
                                  hardware_for(ENV_ID))
         super().__init__(sim, step_mode, settle_time, control_period, render_mode,
-                         invalid_action=invalid_action)
+                         invalid_action=invalid_action, action_space=action_space,
+                         observation=observation)
         self.robot = robot
         self.noise = bool(noise) and not hw  # measured data already carry their noise
         self.success_tolerance = float(success_tolerance)
@@ -119,10 +129,18 @@ class PaulSegmentEnv(SoftRobotEnv):
         t = robot.t_max_ms
         self.action_space = spaces.Box(-t, t, (3,), np.float32)
         v = robot.sensors.supply_v
-        lo = np.r_[np.zeros(3), np.full(6, -np.inf)]
-        hi = np.r_[np.full(3, v), np.full(6, np.inf)]
+        b = REACH_MARGIN * self.reach_m()
+        lo = np.r_[np.zeros(3), np.full(6, -b)]
+        hi = np.r_[np.full(3, v), np.full(6, b)]
         self.observation_space = spaces.Box(lo, hi, dtype=np.float64)
         self.goal = np.zeros(3)
+
+    def reach_m(self) -> float:
+        """Rest length from the base face to the tracked tip (m): soft body and connector."""
+        return float(self.robot.segment.length + self.robot.connector_length)
+
+    def _achieved_goal(self) -> np.ndarray:
+        return self._last_pos
 
     def _advance_backend(self, a: np.ndarray) -> None:
         if self.step_mode == "quasistatic":
@@ -165,11 +183,11 @@ class PaulSegmentEnv(SoftRobotEnv):
         self.goal = self._sample_goal()
         obs = self._get_obs(noisy=True)
         _, terms = self._reward()
-        return obs, self._info(terms)
+        return self._out(obs), self._info(terms)
 
     def step(self, action):
         a = self._check_action(action)
         self._advance_backend(a)
         obs = self._get_obs(noisy=True)
         reward, terms = self._reward()
-        return obs, reward, False, False, self._info(terms)
+        return self._out(obs), reward, False, False, self._info(terms)

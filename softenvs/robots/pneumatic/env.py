@@ -6,7 +6,7 @@ import mujoco
 import numpy as np
 from gymnasium import spaces
 
-from ...envs.base import SoftRobotEnv, parse_effects
+from ...envs.base import REACH_MARGIN, SoftRobotEnv, parse_effects
 from ...sim.simulator import Measurement, Simulator
 from . import spec as pspec
 
@@ -37,15 +37,25 @@ class SoftPneumaticEnv(SoftRobotEnv):
 
     **Observation** (Box, float64), in the base EM sensor's frame:
 
-    | index | quantity | unit |
-    |---|---|---|
-    | 7i+0..7i+2 | position of tip sensor i (i = 0 proximal, 1 distal) | m |
-    | 7i+3..7i+6 | orientation of tip sensor i, quaternion (w, x, y, z) | 1 |
-    | 7n..7n+2 | current target of the distal tip | m |
+    | index | quantity | unit | bounds |
+    |---|---|---|---|
+    | 7i+0..7i+2 | position of tip sensor i (i = 0 proximal, 1 distal) | m | +- b |
+    | 7i+3..7i+6 | orientation of tip sensor i, quaternion (w, x, y, z) | 1 | [-1, 1] |
+    | 7n..7n+2 | current target of the distal tip | m | +- b |
+
+    b = ``REACH_MARGIN`` (1.5) x ``reach_m()``, the rest length from the base sensor to the
+    distal tip (base piece, segments, connectors: 85 mm for two segments, 60 mm for one).
 
     **Reward**: minus the distal tip's distance to the target (m); ``info["reward_distance"]``
     holds the same term. **Episode end**: never terminates; ``TimeLimit`` truncates after
     ``max_episode_steps`` (50). ``info["is_success"]`` is distance < ``success_tolerance``.
+
+    **Learning** (SoftRobotEnv): ``action_space="normalized"`` exposes Box(-1, 1) mapped affinely
+    onto the action bounds above (the rig's limits on hardware; ``invalid_action`` then acts in
+    normalized units); ``observation="goal"`` returns a Dict: ``observation`` (the vector above
+    without the target), ``achieved_goal`` (the distal tip position the reward uses, m),
+    ``desired_goal`` (the target), with a batched ``compute_reward`` equal to the step reward (for
+    HER).
 
     **Arguments**: ``step_mode`` "quasistatic" (default; settle ``settle_time`` = 2.0 s, then the
     static equilibrium) or "dynamic" (``control_period`` = 0.05 s of physics per step);
@@ -65,7 +75,7 @@ class SoftPneumaticEnv(SoftRobotEnv):
                  control_period: float = 0.05, n_links: int | None = None, robot=None,
                  noise: bool = True, success_tolerance: float = 1e-3,
                  render_mode: str | None = None, invalid_action: str = "clip", backend="sim",
-                 rig=None):
+                 rig=None, action_space: str = "native", observation: str = "flat"):
         from ...validate import check_env_args, check_spec
 
         if n_segments not in (1, 2) or isinstance(n_segments, bool):
@@ -113,15 +123,16 @@ class SoftPneumaticEnv(SoftRobotEnv):
         else:
             sim = Simulator(robot, parse_effects(effects, robot), measurement)
         super().__init__(sim, step_mode, settle_time, control_period, render_mode,
-                         invalid_action=invalid_action)
+                         invalid_action=invalid_action, action_space=action_space,
+                         observation=observation)
         self.robot = robot
         self.noise = bool(noise)
         self.success_tolerance = float(success_tolerance)
         self._goal_sim = Simulator(robot, [], measurement)
         n_tips = robot.n_segments
         self.action_space = spaces.Box(0.0, robot.p_max, (robot.n_chambers,), np.float32)
-        lo = np.concatenate([np.r_[np.full(3, -np.inf), -np.ones(4)]] * n_tips
-                            + [np.full(3, -np.inf)])
+        b = REACH_MARGIN * self.reach_m()
+        lo = np.concatenate([np.r_[np.full(3, -b), -np.ones(4)]] * n_tips + [np.full(3, -b)])
         self.observation_space = spaces.Box(lo, -lo, dtype=np.float64)
         self.goal = np.zeros(3)
 
@@ -129,6 +140,17 @@ class SoftPneumaticEnv(SoftRobotEnv):
     def loop_robot(cls, n_segments: int = 2, **_) -> pspec.RobotSpec:
         """The nominal robot of this env for the measurement loop (softenvs.registration)."""
         return _robot_for(n_segments, None, None)
+
+    def reach_m(self) -> float:
+        """Rest length from the base sensor to the distal tip sensor (m): base piece, segments
+        and connectors, plus the robot origin's offset in the sensor frame (model files)."""
+        r = self.robot
+        t0 = getattr(self.sim.measurement, "translation_m", np.zeros(3))
+        return float(r.base_length + sum(s.length for s in r.segments)
+                     + r.n_segments * r.connector_length + np.linalg.norm(t0))
+
+    def _achieved_goal(self) -> np.ndarray:
+        return self._last_pos[-1]
 
     def _sample_goal(self) -> np.ndarray:
         """A reachable distal-tip target: the nominal robot's tip for random pressures."""
@@ -159,7 +181,7 @@ class SoftPneumaticEnv(SoftRobotEnv):
         self.sim.solve_static()
         obs = self._get_obs(noisy=True)
         _, terms = self._reward()
-        return obs, {**terms, **self._info_common()}
+        return self._out(obs), {**terms, **self._info_common()}
 
     def step(self, action):
         a = self._check_action(action)
@@ -167,4 +189,4 @@ class SoftPneumaticEnv(SoftRobotEnv):
         obs = self._get_obs(noisy=True)
         reward, terms = self._reward()
         info = {**terms, **self._info_common()}
-        return obs, reward, False, False, info
+        return self._out(obs), reward, False, False, info

@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 from gymnasium import spaces
 
-from ...envs.base import SoftRobotEnv, parse_effects, select_backend
+from ...envs.base import REACH_MARGIN, SoftRobotEnv, parse_effects, select_backend
 from . import effects as _effects  # noqa: F401  (registers the "dtpm" effects)
 from . import kinematics as K
 from . import spec as dspec
@@ -36,16 +36,25 @@ class ScissorDTPMEnv(SoftRobotEnv):
 
     **Observation** (Box, float64), frame {B} (origin A1, X along A1A2, Y up):
 
-    | index | quantity | unit |
-    |---|---|---|
-    | 0-1 | platform midpoint (X, Y), motion capture | m |
-    | 2-3 | servo encoder angles theta1, theta2 | rad |
-    | 4 | gravity sensor: load on the platform | kg (sensor range 0-0.35) |
-    | 5-6 | target (X, Y) of the platform midpoint | m |
+    | index | quantity | unit | bounds |
+    |---|---|---|---|
+    | 0-1 | platform midpoint (X, Y), motion capture | m | X l1/2 +- b, Y +- b |
+    | 2-3 | servo encoder angles theta1, theta2 | rad | [-pi, pi] (encoder range) |
+    | 4 | gravity sensor: load on the platform | kg | [0, 0.35] (sensor range) |
+    | 5-6 | target (X, Y) of the platform midpoint | m | as 0-1 |
+
+    b = ``REACH_MARGIN`` (1.5) x ``reach_m()`` = n l0 (1.596 m, the stretched limb of eq. 2).
 
     **Reward**: minus the platform's distance to the target (m); ``info["reward_distance"]``.
     **Episode end**: never terminates; ``TimeLimit`` truncates after 50 steps.
     ``info["is_success"]``: distance < ``success_tolerance`` (default 5 mm).
+
+    **Learning** (SoftRobotEnv): ``action_space="normalized"`` exposes Box(-1, 1) mapped affinely
+    onto the action bounds above (the rig's limits on hardware; ``invalid_action`` then acts in
+    normalized units); ``observation="goal"`` returns a Dict: ``observation`` (the vector above
+    without the target), ``achieved_goal`` (the platform midpoint (X, Y) the reward uses, m),
+    ``desired_goal`` (the target), with a batched ``compute_reward`` equal to the step reward (for
+    HER).
 
     **Arguments**: ``step_mode`` "quasistatic" (default: the command is applied, ``settle_time``
     = 2 s pass, the servo-held static equilibrium under gravity and load is returned, by a
@@ -77,7 +86,8 @@ class ScissorDTPMEnv(SoftRobotEnv):
                  control_period: float = 0.05, robot: dspec.RobotSpec | None = None,
                  noise: bool = True, success_tolerance: float = 5e-3,
                  render_mode: str | None = None, invalid_action: str = "clip",
-                 backend: str = "sim", rig=None, model: str | None = None):
+                 backend: str = "sim", rig=None, model: str | None = None,
+                 action_space: str = "native", observation: str = "flat"):
         from ...validate import check_env_args
 
         ok = check_env_args("ScissorDTPM-v0", settle_time=settle_time,
@@ -99,16 +109,29 @@ class ScissorDTPMEnv(SoftRobotEnv):
                                  make or (lambda: ScissorSim(robot, effs, Measurement())),
                                  hardware_for(ENV_ID))
         super().__init__(sim, step_mode, settle_time, control_period, render_mode,
-                         invalid_action=invalid_action)
+                         invalid_action=invalid_action, action_space=action_space,
+                         observation=observation)
         self.robot = robot
         self.noise = bool(noise) and not hw  # measured data already carry their noise
         self.success_tolerance = float(success_tolerance)
         self.action_space = spaces.Box(float(K.PWM_MIN), float(K.PWM_MAX), (2,), np.float32)
-        lo = np.array([-np.inf, -np.inf, -np.pi, -np.pi, LOAD_RANGE_KG[0], -np.inf, -np.inf])
-        hi = np.array([np.inf, np.inf, np.pi, np.pi, LOAD_RANGE_KG[1], np.inf, np.inf])
+        b = REACH_MARGIN * self.reach_m()  # around A1; the midpoint sits l1/2 along X
+        c = robot.l1 / 2
+        lo = np.array([c - b, -b, -np.pi, -np.pi, LOAD_RANGE_KG[0], c - b, -b])
+        hi = np.array([c + b, b, np.pi, np.pi, LOAD_RANGE_KG[1], c + b, b])
         self.observation_space = spaces.Box(lo, hi, dtype=np.float64)
         self.goal = np.zeros(2)
         self._pos = np.zeros(2)
+
+    goal_dim = 2  # the target (X, Y)
+
+    def reach_m(self) -> float:
+        """Reach of the platform joints from A1/A2 (m): n l0, the fully stretched limb (eq. 2);
+        the midpoint lies within it around (l1/2, 0)."""
+        return float(K.N_SEGMENTS * self.robot.l0)
+
+    def _achieved_goal(self) -> np.ndarray:
+        return self._pos
 
     def _sample_goal(self) -> np.ndarray:
         """A reachable target: the analytic platform midpoint for random PWM commands."""
@@ -138,11 +161,11 @@ class ScissorDTPMEnv(SoftRobotEnv):
         self.goal = self._sample_goal()
         obs = self._get_obs()
         _, terms = self._reward()
-        return obs, {**terms, **self._info()}
+        return self._out(obs), {**terms, **self._info()}
 
     def step(self, action):
         a = self._check_action(action)
         self._advance_backend(a)
         obs = self._get_obs()
         reward, terms = self._reward()
-        return obs, reward, False, False, {**terms, **self._info()}
+        return self._out(obs), reward, False, False, {**terms, **self._info()}

@@ -6,8 +6,9 @@ import mujoco
 import numpy as np
 from gymnasium import spaces
 
-from ...envs.base import SoftRobotEnv, parse_effects, select_backend
+from ...envs.base import REACH_MARGIN, SoftRobotEnv, parse_effects, select_backend
 from . import spec as tspec
+from .sensors import VCC
 from .sim import TrunkSimulator
 from ...registration import adapter_class, hardware_for
 
@@ -33,12 +34,15 @@ class TrunkArmEnv(SoftRobotEnv):
 
     **Observation** (Box, float64), in the base frame {S_0} (z along the hanging axis):
 
-    | index | quantity | unit |
-    |---|---|---|
-    | 7i+0..7i+2 | position of frame {S_(i+1)} (end of segment i+1), i = 0..2 | m |
-    | 7i+3..7i+6 | orientation of {S_(i+1)}, quaternion (w, x, y, z) | 1 |
-    | 21..32 | divider voltage of strips 1-12 (strip 4i+j over actuator j of segment i+1) | V |
-    | 33..35 | current target of the tip {S_3} | m |
+    | index | quantity | unit | bounds |
+    |---|---|---|---|
+    | 7i+0..7i+2 | position of frame {S_(i+1)} (end of segment i+1), i = 0..2 | m | +- b |
+    | 7i+3..7i+6 | orientation of {S_(i+1)}, quaternion (w, x, y, z) | 1 | [-1, 1] |
+    | 21..32 | divider voltage of strips 1-12 (strip 4i+j over actuator j of segment i+1) | V | [0, Vcc] (9 V) |
+    | 33..35 | current target of the tip {S_3} | m | +- b |
+
+    b = ``REACH_MARGIN`` (1.5) x ``reach_m()``, the rest length of segments and connectors
+    (324 mm); the extensible arm reaches about 1.1 x that at full pressure.
 
     Positions carry the motion-capture noise (0.1 mm) and voltages the DAQ noise (2 mV) unless
     ``noise=False``.
@@ -46,6 +50,13 @@ class TrunkArmEnv(SoftRobotEnv):
     **Reward**: minus the distance of {S_3} to the target (m); ``info["reward_distance"]`` holds
     the same term. **Episode end**: never terminates; ``TimeLimit`` truncates after
     ``max_episode_steps`` (50). ``info["is_success"]`` is distance < ``success_tolerance`` (m).
+
+    **Learning** (SoftRobotEnv): ``action_space="normalized"`` exposes Box(-1, 1) mapped affinely
+    onto the action bounds above (the rig's limits on hardware; ``invalid_action`` then acts in
+    normalized units); ``observation="goal"`` returns a Dict: ``observation`` (the vector above
+    without the target), ``achieved_goal`` (the noise-free tip {S_3} the reward uses, m),
+    ``desired_goal`` (the target), with a batched ``compute_reward`` equal to the step reward (for
+    HER).
 
     **Arguments**: ``step_mode`` "quasistatic" (default: the command is held for
     ``settle_time`` = 2.0 s of sensor evolution, then the static equilibrium) or "dynamic"
@@ -75,7 +86,8 @@ class TrunkArmEnv(SoftRobotEnv):
                  control_period: float = 0.05, n_links: int | None = None, robot=None,
                  noise: bool = True, success_tolerance: float = 5e-3,
                  render_mode: str | None = None, invalid_action: str = "clip",
-                 backend: str = "sim", rig=None, model: str | None = None):
+                 backend: str = "sim", rig=None, model: str | None = None,
+                 action_space: str = "native", observation: str = "flat"):
         from ...validate import check_env_args, check_spec
 
         ok = check_env_args("TrunkArm-v0", settle_time=settle_time,
@@ -98,19 +110,29 @@ class TrunkArmEnv(SoftRobotEnv):
         sim, hw = select_backend(backend, rig, effects, robot, make,
                                  hardware_for(ENV_ID))
         super().__init__(sim, step_mode, settle_time, control_period, render_mode,
-                         invalid_action=invalid_action)
+                         invalid_action=invalid_action, action_space=action_space,
+                         observation=observation)
         self.robot = robot
         self.noise = bool(noise) and not hw  # measured data already carry their noise
         self.success_tolerance = float(success_tolerance)
         self._goal_sim = TrunkSimulator(robot, [])
         self.action_space = spaces.Box(0.0, robot.p_max, (robot.n_chambers,), np.float32)
         n = robot.n_segments
-        lo = np.concatenate([np.r_[np.full(3, -np.inf), -np.ones(4)]] * n
-                            + [np.zeros(robot.n_chambers), np.full(3, -np.inf)])
-        hi = np.concatenate([np.r_[np.full(3, np.inf), np.ones(4)]] * n
-                            + [np.full(robot.n_chambers, 9.0), np.full(3, np.inf)])
+        b = REACH_MARGIN * self.reach_m()
+        lo = np.concatenate([np.r_[np.full(3, -b), -np.ones(4)]] * n
+                            + [np.zeros(robot.n_chambers), np.full(3, -b)])
+        hi = np.concatenate([np.r_[np.full(3, b), np.ones(4)]] * n
+                            + [np.full(robot.n_chambers, VCC), np.full(3, b)])
         self.observation_space = spaces.Box(lo, hi, dtype=np.float64)
         self.goal = np.zeros(3)
+
+    def reach_m(self) -> float:
+        """Rest length from {S_0} to the tip frame {S_3} (m): segments and connectors."""
+        r = self.robot
+        return float(r.L0.sum() + r.n_segments * r.connector_length)
+
+    def _achieved_goal(self) -> np.ndarray:
+        return self._last_pos[-1]
 
     def _sample_goal(self) -> np.ndarray:
         """A reachable tip target: the nominal arm's tip for random pressures."""
@@ -130,7 +152,7 @@ class TrunkArmEnv(SoftRobotEnv):
             q = np.zeros(4)
             mujoco.mju_mat2Quat(q, rot[i].reshape(-1))
             parts += [pos[i], q]
-        V = np.clip(self.sim.voltages(noise=noisy and self.noise), 0.0, 9.0)
+        V = np.clip(self.sim.voltages(noise=noisy and self.noise), 0.0, VCC)
         return np.concatenate(parts + [V, self.goal])
 
     def _reward(self):
@@ -151,7 +173,7 @@ class TrunkArmEnv(SoftRobotEnv):
         self.sim.solve_static()
         obs = self._get_obs(noisy=True)
         _, terms = self._reward()
-        return obs, {**terms, **self._info()}
+        return self._out(obs), {**terms, **self._info()}
 
     def _advance_backend(self, a: np.ndarray) -> None:
         if self.step_mode == "quasistatic":
@@ -166,4 +188,4 @@ class TrunkArmEnv(SoftRobotEnv):
         self._advance_backend(a)
         obs = self._get_obs(noisy=True)
         reward, terms = self._reward()
-        return obs, reward, False, False, {**terms, **self._info()}
+        return self._out(obs), reward, False, False, {**terms, **self._info()}

@@ -353,8 +353,9 @@ def diagnose_report(log, doc, extras, robot, log_path, env, out_html):
 
     base = extras["base"]
     res = base.residual(log)
-    secs = [("ranking", rp.table(doc["ranking"], ["effect", "heldout_rmse_mm", "improvement",
-                                                  "evidence"])),
+    from .verdict import RANKING_COLUMNS, html_section, ranking_rows
+
+    secs = [html_section(doc), ("ranking", rp.table(ranking_rows(doc), RANKING_COLUMNS)),
             ("data checks", "<pre>" + json.dumps(extras["checks"], indent=1) + "</pre>"),
             ("where the model fails over the workspace",
              rp._png(rp.fig_workspace_error(log, base.sim_pos))),
@@ -394,8 +395,12 @@ def _print_ranking(doc):
     print(f"baseline held-out RMSE {doc['baseline']['heldout_rmse_mm']:.3f} mm, noise floor "
           f"{doc['noise_floor_mm']:.3f} mm")
     for i, r in enumerate(doc["ranking"]):
+        ci = r.get("improvement_ci95")
         print(f"{i + 1}. {r['effect']:13s} {r['heldout_rmse_mm']:.3f} mm "
-              f"({100 * r['improvement']:+.0f} %)")
+              f"({100 * r['improvement']:+.0f} %"
+              + (f", 95 % CI {100 * ci[0]:+.0f} .. {100 * ci[1]:+.0f} %" if ci else "") + ")")
+    if "verdict" in doc:
+        print(f"verdict: {doc['verdict']['kind']}: {doc['verdict']['text']}")
 
 
 def cmd_demo(a):
@@ -626,9 +631,11 @@ def generic_diagnose(a, ad):
     _print_ranking(doc)
     _write_text(a.json, json.dumps(doc, indent=2, default=float))
     if a.report:
-        cols = ["effect", "heldout_rmse_mm", "improvement", "evidence"]
-        secs = [("ranking (improvement: fall of the noise-weighted held-out score)",
-                 rp.table(doc["ranking"], cols))]
+        from .verdict import RANKING_COLUMNS, html_section, ranking_rows
+
+        secs = [html_section(doc),
+                ("ranking (improvement: fall of the noise-weighted held-out score)",
+                 rp.table(ranking_rows(doc), RANKING_COLUMNS))]
         if doc["ranking"]:
             top = doc["ranking"][0]["effect"]
             eff = f"+{top} --model {a.model}" if a.model else top

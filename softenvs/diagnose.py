@@ -15,6 +15,8 @@
    change, second, third, settled) less the worst class's rise, so that an effect which only
    trades one class's error for another's does not outrank one that lowers them all; ``improvement`` stays the plain
    fractional fall of the held-out RMS error. The evidence sentence quotes the signature.
+6. Verdict (softenvs.verdict): explained / effect / partial / unexplained, each candidate's
+   improvement with a block-bootstrap 95 % interval, and the remaining residual's structure.
 """
 
 from __future__ import annotations
@@ -23,6 +25,7 @@ import multiprocessing as mp
 
 import numpy as np
 
+from . import verdict
 from .effects import REGISTRY
 from .fit import Calibrator, FitResult, noise_floor_mm, rmse, start_from
 from .logs import Log
@@ -189,11 +192,36 @@ def _fit_candidate(args):
     return name, r
 
 
+def _verdict(log: Log, base: FitResult, ranked: list, floor: float) -> dict:
+    """softenvs.verdict on this loop's arrays; ranked: [(name, FitResult)] in ranking order.
+    Residuals are (N, 3 n_tips) / sqrt(n_tips): their RMS is softenvs.fit.rmse (mm)."""
+    meas = log.positions()
+    k = meas.shape[1]
+
+    def res(f):
+        return (f.sim_pos - meas).reshape(len(log), -1) / np.sqrt(k)
+
+    return verdict.assess(
+        res(base), log.command_index(), ~base.train, log.t, log.u, floor,
+        {n: res(f) for n, f in ranked}, unit="mm",
+        names=[f"{r}_{a}" for r in log.roles for a in "xyz"], position=meas[:, -1],
+        position_name=log.roles[-1])
+
+
 def diagnose(log: Log, env: str, robot, model_effects: dict | None = None,
              start_nominal: dict | None = None, train_fraction: float = 0.8,
-             processes: int = 2, progress=None, log_name: str = "") -> tuple[dict, dict]:
-    """Returns (the JSON document, extras for the report: fits and correlations)."""
-    cands = [n for n in candidates_for(robot) if n not in (model_effects or {})]
+             processes: int = 2, progress=None, log_name: str = "",
+             candidates: list | None = None) -> tuple[dict, dict]:
+    """Returns (the JSON document, extras for the report: fits and correlations).
+
+    candidates: names to try (default: every candidate of the robot). The document's
+    ``verdict`` and ``ranking[i]["improvement_ci95"]`` come from softenvs.verdict."""
+    known = candidates_for(robot)
+    bad = [n for n in (candidates or []) if n not in known]
+    if bad:
+        raise ValueError(f"unknown candidate effect(s) {bad}; known: {known}")
+    cands = [n for n in known if n not in (model_effects or {})
+             and (candidates is None or n in candidates)]
     if progress:
         progress(0, len(cands) + 1, "fitting the current model")
     base = Calibrator(log, env, robot, model_effects or {}, start_nominal=start_nominal,
@@ -255,6 +283,8 @@ def diagnose(log: Log, env: str, robot, model_effects: dict | None = None,
         considered.append({"effect": n, "rank": None, "why": "already in the model"})
     doc = {"env": env, "log": log_name, "baseline": {"heldout_rmse_mm": round(b, 4)},
            "noise_floor_mm": round(floor, 4), "ranking": ranking, "considered": considered}
+    verdict.attach(doc, _verdict(log, base, [(r["effect"], fits[r["effect"]]) for r in ranking],
+                                 floor))
     extras = {"base": base, "fits": fits, "signatures": sig,
               "correlations": correlations(res[base.train], log.subset(base.train)),
               "checks": data_checks(log, robot)}

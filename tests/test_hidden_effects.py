@@ -25,7 +25,8 @@ def test_single_hidden_effect_ranks_first_and_cuts_error(effect):
     assert top["effect"] == effect, doc["ranking"][:3]
     assert (top["improvement"] >= 0.5
             or top["heldout_rmse_mm"] <= 1.5 * doc["noise_floor_mm"]), top
-    assert set(doc) == {"env", "log", "baseline", "noise_floor_mm", "ranking", "considered"}
+    assert set(doc) == {"env", "log", "baseline", "noise_floor_mm", "ranking", "considered",
+                        "verdict"}
     assert {c["effect"] for c in doc["considered"]} == set(candidates_for(ROBOT))
 
 

@@ -63,6 +63,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.optimize import OptimizeResult, least_squares
 
+from .. import verdict
 from ..effects.base import Effect
 
 
@@ -539,7 +540,8 @@ def diagnose(log, adapter, model_effects: dict | None = None, start_nominal: dic
     held-out score (noise units, module docstring), which sets the ranking. Added keys:
     baseline.heldout_score, baseline.heldout_rmse {group_unit: value}, baseline.noise_floor
     {group_unit: per-channel noise}, baseline.noise_floor_score; ranking[i].heldout_score,
-    ranking[i].heldout_rmse. extras: {"base": CalibResult, "fits": {name: CalibResult}}.
+    ranking[i].heldout_rmse, ranking[i].improvement_ci95; verdict (softenvs.verdict, in noise
+    units, floor 1). extras: {"base": CalibResult, "fits": {name: CalibResult}}.
     """
     model_effects = {n: dict(v or {}) for n, v in (model_effects or {}).items()}
     known = adapter.candidates()
@@ -605,7 +607,33 @@ def diagnose(log, adapter, model_effects: dict | None = None, start_nominal: dic
                         "noise_floor_source": adapter.noise_floor_source(log)},
            "noise_floor_mm": _r(np.sqrt(prim.dim) * floor[prim.key]),
            "ranking": ranking, "considered": considered}
+    verdict.attach(doc, _verdict(log, adapter, base, [(r["effect"], fits[r["effect"]])
+                                                      for r in ranking]))
     return doc, {"base": base, "fits": fits}
+
+
+def _verdict(log, adapter, base: CalibResult, ranked: list) -> dict:
+    """softenvs.verdict in noise units: residual columns e_c / sigma_g / sqrt(G |g|), so their RMS
+    is ``score`` and the floor is 1 (the stated sensor noise; the log's own estimate,
+    ``noise_floor_score``, can be an upper bound). ranked: [(name, CalibResult)] in ranking
+    order."""
+    meas = np.asarray(adapter.measured(log), float)
+    G = len(adapter.groups)
+    w = np.zeros(meas.shape[1])
+    for g in adapter.groups:
+        w[list(g.columns)] = 1.0 / (g.sigma * np.sqrt(G * len(g.columns)))
+    cols = sorted({c for g in adapter.groups for c in g.columns})
+    prim = next(g for g in adapter.groups if g.name == adapter.primary)
+
+    def res(pred):
+        return ((np.asarray(pred, float) - meas) * w)[:, cols]
+
+    names = adapter.channel_names()
+    return verdict.assess(
+        res(base.pred), np.asarray(adapter.blocks(log)), ~base.train, log.t, log.u,
+        1.0, {n: res(f.pred) for n, f in ranked}, unit="noise units",
+        names=[names[c] for c in cols], position=meas[:, list(prim.columns)[:3]],
+        position_name=prim.name)
 
 
 __all__ = ["LoopAdapter", "NominalParam", "ChannelGroup", "CalibResult", "calibrate",

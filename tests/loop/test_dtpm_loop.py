@@ -114,7 +114,8 @@ def test_dtpm_deterministic():
 
 
 def _check_diagnosis(doc, effect):
-    assert set(doc) == {"env", "log", "baseline", "noise_floor_mm", "ranking", "considered"}
+    assert set(doc) == {"env", "log", "baseline", "noise_floor_mm", "ranking", "considered",
+                        "verdict"}
     assert {c["effect"] for c in doc["considered"]} == set(A.candidates())
     top = doc["ranking"][0]
     assert top["effect"] == effect, doc["ranking"]

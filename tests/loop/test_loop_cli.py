@@ -22,7 +22,8 @@ def test_synth_calibrate_diagnose_for_paul(tmp_path, capsys):
     dj = tmp_path / "d.json"
     assert main(["diagnose", str(log), "--env", "PaulSegment-v0", "--json", str(dj)]) == 0
     d = json.loads(dj.read_text())
-    assert set(d) == {"env", "log", "baseline", "noise_floor_mm", "ranking", "considered"}
+    assert set(d) == {"env", "log", "baseline", "noise_floor_mm", "ranking", "considered",
+                      "verdict"}
     assert {r["effect"] for r in d["ranking"]} == {"crosstalk", "payload", "sensor_nonlinearity"}
 
 

@@ -94,7 +94,8 @@ def test_nominal_fit_of_nominal_log_reaches_noise_floor():
 
 
 def _check_diagnosis(doc, effect):
-    assert set(doc) == {"env", "log", "baseline", "noise_floor_mm", "ranking", "considered"}
+    assert set(doc) == {"env", "log", "baseline", "noise_floor_mm", "ranking", "considered",
+                        "verdict"}
     assert {c["effect"] for c in doc["considered"]} == {"sensor_nonlinearity", "dynamics"}
     top = doc["ranking"][0]
     assert top["effect"] == effect, doc["ranking"]

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import importlib
 import pkgutil
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -20,6 +21,11 @@ def _env_class(env_id: str):
     return ENVS[env_id].env_class()
 
 
+def _first_line(doc: str | None) -> str:
+    lines = [x.strip() for x in (doc or "").strip().splitlines()]
+    return lines[0] if lines else ""
+
+
 def env_info(env_id: str) -> dict:
     """One env: id, robot (first docstring line), action bounds and unit, observation size,
     step modes, and the names of the effects it supports (``effects="all"``)."""
@@ -29,8 +35,8 @@ def env_info(env_id: str) -> dict:
     try:
         u = env.unwrapped
         a = u.action_space
-        doc = (type(u).__doc__ or "").strip().splitlines()
-        return {"id": env_id, "robot": doc[0].rstrip(".") if doc else type(u).__name__,
+        robot = _first_line(type(u).__doc__).replace(f", ``{env_id}``", "").rstrip(".")
+        return {"id": env_id, "robot": robot or type(u).__name__,
                 "action": {"shape": list(a.shape), "low": float(np.min(a.low)),
                            "high": float(np.max(a.high)), "unit": u.action_unit},
                 "observation_size": int(np.prod(u.observation_space.shape)),
@@ -50,8 +56,9 @@ def effect_info(env_id: str) -> list[dict]:
     try:
         out = []
         for e in env.unwrapped.sim.effects:
-            doc = (type(e).__doc__ or "").strip().splitlines()
-            out.append({"name": e.name, "doc": doc[0] if doc else "",
+            doc = _first_line(type(e).__doc__ or sys.modules[type(e).__module__].__doc__)
+            doc = doc[len(e.name) + 2:] if doc.startswith(f"{e.name}: ") else doc
+            out.append({"name": e.name, "doc": doc,
                         "params": [{"name": p.name, "unit": p.unit,
                                     "default": np.asarray(p.default).tolist(), "lo": p.lo,
                                     "hi": p.hi, "doc": p.doc} for p in type(e).params]})

@@ -211,11 +211,13 @@ def _verdict(log: Log, base: FitResult, ranked: list, floor: float) -> dict:
 def diagnose(log: Log, env: str, robot, model_effects: dict | None = None,
              start_nominal: dict | None = None, train_fraction: float = 0.8,
              processes: int = 2, progress=None, log_name: str = "",
-             candidates: list | None = None) -> tuple[dict, dict]:
+             candidates: list | None = None, screen: int | None = None) -> tuple[dict, dict]:
     """Returns (the JSON document, extras for the report: fits and correlations).
 
-    candidates: names to try (default: every candidate of the robot). The document's
-    ``verdict`` and ``ranking[i]["improvement_ci95"]`` come from softenvs.verdict."""
+    candidates: names to try (default: every candidate of the robot). screen: fit only the
+    ``screen`` candidates whose residual signature (computed from the log, no fit) explains the
+    most residual variance; the others are listed in ``considered`` as screened out. The
+    document's ``verdict`` and ``ranking[i]["improvement_ci95"]`` come from softenvs.verdict."""
     known = candidates_for(robot)
     bad = [n for n in (candidates or []) if n not in known]
     if bad:
@@ -228,6 +230,10 @@ def diagnose(log: Log, env: str, robot, model_effects: dict | None = None,
                       train_fraction=train_fraction).fit()
     res = base.residual(log)
     sig = signatures(log, robot, res, base.train)
+    screened = []
+    if screen is not None and 0 < screen < len(cands):
+        order = sorted(cands, key=lambda n: -sig.get(n, 0.0))
+        cands, screened = [n for n in cands if n in order[:screen]], order[screen:]
     base_kw = start_from(base)
     jobs = [(log, env, robot, base_kw, n, train_fraction) for n in cands]
     fits = {}
@@ -279,6 +285,11 @@ def diagnose(log: Log, env: str, robot, model_effects: dict | None = None,
                    f"(class-balanced {100 * sc:.0f} %)")
         considered.append({"effect": n, "rank": pos + 1, "signature_share": round(sig.get(n, 0), 4),
                            "balanced_score": round(sc, 4), "why": why})
+    for n in screened:
+        considered.append({"effect": n, "rank": None, "signature_share": round(sig.get(n, 0), 4),
+                           "why": f"screened out, not fitted: its signature explains "
+                                  f"{100 * sig.get(n, 0):.0f} % of the residual variance, "
+                                  f"below the {len(cands)} fitted"})
     for n in (model_effects or {}):
         considered.append({"effect": n, "rank": None, "why": "already in the model"})
     doc = {"env": env, "log": log_name, "baseline": {"heldout_rmse_mm": round(b, 4)},

@@ -55,19 +55,27 @@ def compare(log, adapter, nominal: dict, effects, train_fraction: float = 0.8):
     return doc, pred, meas
 
 
-def fig_channels(log, adapter, pred, meas, title="measured vs simulated"):
-    """One panel per channel group: measured (solid) and simulated (dashed) over time."""
-    from ..report import plt
+def fig_channels(log, adapter, pred, meas, title="measured vs simulated", train_fraction=None):
+    """One panel per channel group: measured (solid) and simulated (dashed) over time; the
+    held-out blocks of ``train_fraction`` shaded."""
+    from ..report import plt, shade_heldout
+
+    try:
+        train = (generic.split_mask(log, adapter, train_fraction) if train_fraction else None)
+    except ValueError:  # too few blocks to split
+        train = None
 
     names = adapter.channel_names()
     G = len(adapter.groups)
-    fig, axes = plt.subplots(G, 1, figsize=(10, 2.8 * G), squeeze=False)
+    fig, axes = plt.subplots(G, 1, figsize=(10, 2.8 * G), squeeze=False, sharex=True,
+                             layout="constrained")
     t = np.asarray(log.t, float)
     for ax, g in zip(axes[:, 0], adapter.groups):
         for k, c in enumerate(g.columns):
             col = f"C{k % 10}"
             ax.plot(t, meas[:, c], col, lw=0.8, label=f"{names[c]} measured")
             ax.plot(t, pred[:, c], col + "--", lw=0.8)
+        shade_heldout(ax, t, train)
         ax.set_ylabel(f"{g.name} ({g.unit})")
         ax.legend(loc="upper right", fontsize=6, ncol=min(6, len(g.columns)))
     axes[-1, 0].set_xlabel("time (s); dashed: simulated")
@@ -81,7 +89,7 @@ def fig_noise_units(doc):
 
     rows = doc["channels"]
     x = np.arange(len(rows))
-    fig, ax = plt.subplots(figsize=(max(5, 0.45 * len(rows)), 3.5))
+    fig, ax = plt.subplots(figsize=(max(5, 0.45 * len(rows)), 3.5), layout="constrained")
     ax.bar(x - 0.2, [r["rmse_noise"] for r in rows], 0.4, label="all samples")
     if doc["heldout_score"] is not None:
         ax.bar(x + 0.2, [r["heldout_rmse_noise"] for r in rows], 0.4, label="held-out")
@@ -110,7 +118,8 @@ def report_html(log, adapter, doc, pred, meas, title: str) -> str:
         ("groups (rmse in the group's unit; score in noise units)",
          rp.table(grows, ["group", "rmse", "score", "heldout_rmse", "heldout_score"])),
         ("channels", rp.table(rows, cols)),
-        ("measured vs simulated", rp._png(fig_channels(log, adapter, pred, meas))),
+        ("measured vs simulated", rp._png(fig_channels(log, adapter, pred, meas,
+                                                       train_fraction=doc["train_fraction"]))),
         ("error in noise units", rp._png(fig_noise_units(doc)))])
 
 

@@ -26,7 +26,7 @@ install: $(VENV)/.core
 install-dev: $(VENV)/.dev
 
 demo: install
-	$(BIN)/softenvs demo --out demo_out
+	$(BIN)/softenvs demo --out demo_out --force
 
 test: install-dev
 	$(BIN)/python -m pytest -q

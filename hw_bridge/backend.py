@@ -101,13 +101,14 @@ class HardwareBackend(HeldSetpoint, RigBackend):
 
     Build it with :meth:`from_rig`. ``rig``: a parsed :class:`~softenvs.hw.rig.Rig`; ``robot``: the
     env's RobotSpec (None: from the rig); ``record``: a log path overriding the rig's ``record``
-    (False: record nothing); ``log_meta``: extra fields of the log's sidecar. Times in s, pressures
+    (False: record nothing); ``log_meta``: extra fields of the log's sidecar; ``overwrite_log``: replace an
+    existing log (else refused). Times in s, pressures
     in bar, poses in m. Close it (or leave its ``with`` block) to vent and release the ports; a
     finaliser does it at interpreter exit. Failure guard, watchdog feeding: :mod:`softenvs.hw._rigcore`.
     """
 
     def __init__(self, rig: Rig, robot=None, *, record: str | Path | bool | None = None,
-                 log_meta: dict | None = None) -> None:
+                 log_meta: dict | None = None, overwrite_log: bool = False) -> None:
         from scipy.optimize import least_squares  # noqa: F401  (imported here, not in the first reset)
         from softenvs.sim.simulator import Simulator
 
@@ -159,7 +160,8 @@ class HardwareBackend(HeldSetpoint, RigBackend):
             elif record not in (None, True):
                 path = Path(record)
             if path is not None:
-                self.recorder = Recorder(path, self.nu, self.roles, {**self._log_meta(), **(log_meta or {})})
+                self.recorder = Recorder(path, self.nu, self.roles, {**self._log_meta(), **(log_meta or {})},
+                                         overwrite=overwrite_log)
         except BaseException:
             close_quietly(self.regulator, self.tracker)
             self._closed = True
@@ -168,9 +170,10 @@ class HardwareBackend(HeldSetpoint, RigBackend):
 
     @classmethod
     def from_rig(cls, rig: str | Path | Rig, robot=None, *, record: str | Path | bool | None = None,
-                 log_meta: dict | None = None) -> "HardwareBackend":
+                 log_meta: dict | None = None, overwrite_log: bool = False) -> "HardwareBackend":
         """Open the devices of a rig file (YAML path or parsed Rig) for ``robot`` (see the class)."""
-        return cls(rig if isinstance(rig, Rig) else load_rig(rig), robot, record=record, log_meta=log_meta)
+        return cls(rig if isinstance(rig, Rig) else load_rig(rig), robot, record=record, log_meta=log_meta,
+                   overwrite_log=overwrite_log)
 
     # ------------------------------------------------------------------ the backend protocol
 

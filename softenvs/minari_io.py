@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import warnings
 from contextlib import contextmanager
 from pathlib import Path
@@ -40,6 +41,80 @@ COMMANDS_PER_EPISODE = 50
 
 class MinariIOError(ValueError):
     """A dataset that cannot be written or read; the message says which and why, in one line."""
+
+
+_ID_PART = r"[A-Za-z0-9_][A-Za-z0-9_-]*"
+DATASET_ID_RE = re.compile(rf"(?:{_ID_PART}/)*{_ID_PART}-v[0-9]+")
+
+
+def check_dataset_id(dataset_id: str) -> str:
+    """``dataset_id`` if it has Minari's ``namespace/name-vN`` form (letters, digits, ``_`` and
+    ``-`` per part, parts joined by ``/``); else MinariIOError: no ``..``, no absolute path, no
+    other separator, so a dataset never lands outside its root."""
+    if not isinstance(dataset_id, str) or not DATASET_ID_RE.fullmatch(dataset_id):
+        raise MinariIOError(f"dataset id {dataset_id!r} must look like namespace/name-v0 "
+                            "(letters, digits, _ and - in each part; no '..', no absolute path)")
+    return dataset_id
+
+
+def dataset_dir(dataset_id: str, root=None) -> Path:
+    """Where ``dataset_id`` lives under ``root`` (else $MINARI_DATASETS_PATH, else
+    ~/.minari/datasets); creates nothing."""
+    base = root if root is not None else os.environ.get("MINARI_DATASETS_PATH")
+    base = Path(base).expanduser() if base else Path("~/.minari/datasets").expanduser()
+    return base.resolve() / check_dataset_id(dataset_id)
+
+
+def check_dataset_target(dataset_id: str, root=None, overwrite: bool = False) -> Path:
+    """Pre-flight of a dataset export: the id's form, the dataset absent (or, with
+    ``overwrite``, a Minari dataset that may be replaced) and its nearest existing parent a
+    writable directory. Returns the dataset directory; MinariIOError otherwise."""
+    dest = dataset_dir(dataset_id, root)
+    if dest.exists():
+        if not overwrite:
+            raise MinariIOError(f"Minari dataset {dataset_id!r} already exists at {dest}; pass "
+                                "--force to replace it")
+        if not (dest / "data" / "metadata.json").is_file():
+            raise MinariIOError(f"{dest} exists and is not a Minari dataset; not replacing it")
+    up = dest.parent
+    while not up.exists():
+        up = up.parent
+    if not up.is_dir() or not os.access(up, os.W_OK | os.X_OK):
+        raise MinariIOError(f"cannot write Minari dataset {dataset_id!r}: {up} is not a "
+                            "writable directory")
+    return dest
+
+
+def _create(dataset_id: str, root, overwrite: bool, make):
+    """Run ``make()`` (which creates ``dataset_id`` under the current MINARI_DATASETS_PATH) in a
+    hidden scratch root beside the dataset, then rename the finished dataset into place (an
+    existing one, with ``overwrite``, is replaced only then): a crash leaves the old dataset
+    or none. Returns the dataset opened at its place."""
+    import shutil
+    import tempfile
+
+    import minari
+    from minari.dataset.minari_dataset import parse_dataset_id
+    from minari.namespace import create_namespace, list_local_namespaces
+
+    dest = check_dataset_target(dataset_id, root, overwrite)
+    base = dest.parents[len(Path(dataset_id).parts) - 1]
+    base.mkdir(parents=True, exist_ok=True)
+    scratch = Path(tempfile.mkdtemp(prefix=".softenvs-export-", dir=base))  # hidden from Minari
+    try:
+        with _root(scratch):
+            make()
+        with _root(base):
+            ns = parse_dataset_id(dataset_id)[0]
+            if ns is not None and ns not in list_local_namespaces():
+                create_namespace(ns)
+        dest.parent.mkdir(parents=True, exist_ok=True)
+        if dest.exists():
+            os.rename(dest, scratch / ".replaced")
+        os.rename(scratch / dataset_id, dest)
+    finally:
+        shutil.rmtree(scratch, ignore_errors=True)
+    return minari.MinariDataset(dest / "data")
 
 
 @contextmanager
@@ -88,13 +163,16 @@ def _episodes(log: Log, commands_per_episode: int) -> list[np.ndarray]:
 
 
 def export_log(log: Log, dataset_id: str, env_id: str | None = None, root=None,
-               commands_per_episode: int = COMMANDS_PER_EPISODE, description: str | None = None):
-    """Write ``log`` as the Minari dataset ``dataset_id`` (layout in the module docstring) for
-    env ``env_id`` (default: the log's ``meta["env"]``) under ``root``; returns the
-    ``minari.MinariDataset``. An existing dataset id is an error (Minari never overwrites)."""
+               commands_per_episode: int = COMMANDS_PER_EPISODE, description: str | None = None,
+               overwrite: bool = False):
+    """Write ``log`` as the Minari dataset ``dataset_id`` (``namespace/name-vN``, layout in the
+    module docstring) for env ``env_id`` (default: the log's ``meta["env"]``) under ``root``;
+    returns the ``minari.MinariDataset``. An existing dataset id is an error unless
+    ``overwrite`` (then it is replaced once the new one is complete)."""
     import minari
     from minari.data_collector import EpisodeBuffer
 
+    check_dataset_target(dataset_id, root, overwrite)
     env_id = env_id or log.meta.get("env")
     if not env_id:
         raise MinariIOError("the log names no env; pass env_id")
@@ -128,21 +206,24 @@ def export_log(log: Log, dataset_id: str, env_id: str | None = None, root=None,
                    "commanded_pressure_bar": log.u[first].astype(float),
                    "position_mm": P[first].astype(float)}))
     meta = {"meta": log.meta, "roles": log.roles, "commands_per_episode": commands_per_episode}
-    with _root(root), warnings.catch_warnings():
-        warnings.filterwarnings("ignore", message=".*highly recommended", category=UserWarning)
-        try:
-            ds = minari.create_dataset_from_buffers(
-                dataset_id, buffers, env=env_id, eval_env=env_id,
-                algorithm_name="softenvs log export",
-                description=description or (
-                    f"softenvs log ({log.meta.get('source', 'unknown source')}): one step per "
-                    "sample, positions in m, quaternions not measured (1, 0, 0, 0), hindsight "
-                    "goal = settled distal position of the command; exact values in infos"),
-                data_format="arrow")
-        except (ValueError, AssertionError) as e:
-            raise MinariIOError(f"cannot create Minari dataset {dataset_id!r}: {e}") from None
-        ds.storage.update_metadata({"softenvs_log": json.dumps(meta)})
-    return ds
+
+    def make():
+        with warnings.catch_warnings():
+            warnings.filterwarnings("ignore", message=".*highly recommended", category=UserWarning)
+            try:
+                ds = minari.create_dataset_from_buffers(
+                    dataset_id, buffers, env=env_id, eval_env=env_id,
+                    algorithm_name="softenvs log export",
+                    description=description or (
+                        f"softenvs log ({log.meta.get('source', 'unknown source')}): one step per "
+                        "sample, positions in m, quaternions not measured (1, 0, 0, 0), hindsight "
+                        "goal = settled distal position of the command; exact values in infos"),
+                    data_format="arrow")
+            except (ValueError, AssertionError) as e:
+                raise MinariIOError(f"cannot create Minari dataset {dataset_id!r}: {e}") from None
+            ds.storage.update_metadata({"softenvs_log": json.dumps(meta)})
+
+    return _create(dataset_id, root, overwrite, make)
 
 
 def export_rollouts(env_id: str, dataset_id: str, n_episodes: int, policy=None, root=None,
@@ -159,6 +240,7 @@ def export_rollouts(env_id: str, dataset_id: str, n_episodes: int, policy=None, 
 
     import softenvs  # noqa: F401  (registers the envs)
 
+    check_dataset_target(dataset_id, root)
     if n_episodes < 1:
         raise MinariIOError(f"n_episodes must be >= 1, got {n_episodes}")
     kw = dict(env_kwargs or {})
@@ -194,16 +276,20 @@ def export_rollouts(env_id: str, dataset_id: str, n_episodes: int, policy=None, 
                                      terminations=np.array(TE), truncations=np.array(TR),
                                      infos={k: np.array(v, float) for k, v in I.items()}))
     env.close()
-    with _root(root), warnings.catch_warnings():
-        warnings.filterwarnings("ignore", message=".*highly recommended", category=UserWarning)
-        try:
-            return minari.create_dataset_from_buffers(
-                dataset_id, buffers, env=env_id, eval_env=env_id,
-                algorithm_name="softenvs rollout" + ("" if policy else " (uniform random)"),
-                description=f"{n_episodes} rollouts of {env_id}, reset seeds {seed}..",
-                data_format="arrow")
-        except (ValueError, AssertionError) as e:
-            raise MinariIOError(f"cannot create Minari dataset {dataset_id!r}: {e}") from None
+
+    def make():
+        with warnings.catch_warnings():
+            warnings.filterwarnings("ignore", message=".*highly recommended", category=UserWarning)
+            try:
+                minari.create_dataset_from_buffers(
+                    dataset_id, buffers, env=env_id, eval_env=env_id,
+                    algorithm_name="softenvs rollout" + ("" if policy else " (uniform random)"),
+                    description=f"{n_episodes} rollouts of {env_id}, reset seeds {seed}..",
+                    data_format="arrow")
+            except (ValueError, AssertionError) as e:
+                raise MinariIOError(f"cannot create Minari dataset {dataset_id!r}: {e}") from None
+
+    return _create(dataset_id, root, False, make)
 
 
 def load_dataset(dataset_id: str, root=None):
@@ -249,14 +335,14 @@ def read_log(dataset_id: str, root=None) -> Log:
 
 def cli_export_minari(a) -> None:
     """``softenvs export-minari LOG --env ID --dataset-id NAME [--root DIR]
-    [--commands-per-episode N]``: write a canonical log as a Minari dataset."""
+    [--commands-per-episode N] [--force]``: write a canonical log as a Minari dataset."""
     from .logs import load_log
 
+    dest = check_dataset_target(a.dataset_id, a.root, a.force)  # before any work
     log = load_log(a.log)
-    ds = export_log(log, a.dataset_id, a.env, a.root, a.commands_per_episode)
-    where = a.root or os.environ.get("MINARI_DATASETS_PATH", "~/.minari/datasets")
+    ds = export_log(log, a.dataset_id, a.env, a.root, a.commands_per_episode, overwrite=a.force)
     print(f"wrote Minari dataset {a.dataset_id} ({ds.total_episodes} episodes, "
-          f"{ds.total_steps} steps) under {where}")
+          f"{ds.total_steps} steps) at {dest}")
 
 
 def add_cli(sub) -> None:
@@ -268,7 +354,10 @@ def add_cli(sub) -> None:
     p.add_argument("--root", default=None, help="datasets directory (default: "
                    "$MINARI_DATASETS_PATH or ~/.minari/datasets)")
     p.add_argument("--commands-per-episode", type=int, default=COMMANDS_PER_EPISODE)
+    p.add_argument("--force", action="store_true", help="overwrite existing output files (an "
+                   "existing dataset of this id is replaced once the new one is complete)")
     p.set_defaults(fn=cli_export_minari)
 
 
-__all__ = ["export_log", "export_rollouts", "read_log", "load_dataset", "MinariIOError", "COMMANDS_PER_EPISODE"]
+__all__ = ["export_log", "export_rollouts", "read_log", "load_dataset", "MinariIOError", "COMMANDS_PER_EPISODE",
+           "check_dataset_id", "check_dataset_target", "dataset_dir"]

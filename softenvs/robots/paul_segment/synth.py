@@ -19,8 +19,6 @@ valve command needs up to 1 s of air flow before the body settles.
 
 from __future__ import annotations
 
-import csv
-import json
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -48,11 +46,10 @@ class PaulLog(Log):
 
     def save(self, path) -> Path:
         """CSV ``t_s, u1..u3 (ms), tip_{x,y,z}_mm, v1_V..v3_V[, load_segments]`` and a JSON
-        sidecar (``load_segments`` only where the log records the load)."""
-        path = Path(path)
-        if path.suffix != ".csv":
-            path = path.with_suffix(".csv")
-        path.parent.mkdir(parents=True, exist_ok=True)
+        sidecar (``load_segments`` only where the log records the load); both atomically, the
+        CSV at exactly ``path``."""
+        from ...logs import write_log
+
         header = (["t_s", "u1", "u2", "u3"] + [f"tip_{a}_mm" for a in "xyz"]
                   + ["v1_V", "v2_V", "v3_V"])
         cols = [self.t, self.u, self.pos["tip"], self.volts]
@@ -60,15 +57,9 @@ class PaulLog(Log):
             header.append("load_segments")
             cols.append(self.load)
         rows = np.column_stack(cols)
-        with path.open("w", newline="") as f:
-            w = csv.writer(f)
-            w.writerow(header)
-            for row in rows:
-                w.writerow([f"{v:.6f}" for v in row])
         meta = {"format": FORMAT, "units": UNITS, "roles": self.roles,
                 **{k: v for k, v in self.meta.items() if k not in ("roles", "units")}}
-        path.with_suffix(".json").write_text(json.dumps(meta, indent=2))
-        return path
+        return write_log(path, header, rows, meta)
 
 
 def synth(n_commands: int, seed: int, effects=None, hold_s: float = 2.5,

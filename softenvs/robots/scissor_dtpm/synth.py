@@ -25,7 +25,6 @@ and ``channels``: ``load_g`` (gravity sensor, g), ``theta1_enc_deg``, ``theta2_e
 
 from __future__ import annotations
 
-import csv
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -50,23 +49,18 @@ class ScissorLog(Log):
     channels: dict[str, np.ndarray] = field(default_factory=dict)
 
     def save(self, path) -> Path:
-        """CSV: t_s, u1, u2 (us), platform_{x,y,z}_mm, then the channels; JSON sidecar."""
-        path = super().save(path)
-        rows = list(csv.reader(path.read_text().splitlines()))
-        names = list(self.channels)
-        rows[0] += names
-        for i, row in enumerate(rows[1:]):
-            row += [f"{self.channels[n][i]:.6f}" for n in names]
-        with path.open("w", newline="") as f:
-            csv.writer(f).writerows(rows)
-        import json
+        """CSV: t_s, u1, u2 (us), platform_{x,y,z}_mm, then the channels; JSON sidecar (both
+        atomically, the CSV at exactly ``path``)."""
+        return super().save(path)
 
-        meta_path = path.with_suffix(".json")
-        meta = json.loads(meta_path.read_text())
-        meta["units"] = dict(self.meta.get("units", {}))
-        meta["channels"] = names
-        meta_path.write_text(json.dumps(meta, indent=2))
-        return path
+    def _table(self):
+        header, rows = super()._table()
+        names = list(self.channels)
+        return header + names, np.column_stack([rows] + [self.channels[n] for n in names])
+
+    def _sidecar(self) -> dict:
+        return {**super()._sidecar(), "units": dict(self.meta.get("units", {})),
+                "channels": list(self.channels)}
 
 
 def _commands(n: int, rng: np.random.Generator, sampling: str) -> np.ndarray:

@@ -45,11 +45,9 @@ class TrunkLog(Log):
     voltage: np.ndarray = field(default_factory=lambda: np.zeros((0, 12)))
 
     def save(self, path) -> Path:
-        import csv
-        import json
+        """CSV at exactly ``path``, JSON sidecar beside it, both atomically."""
+        from ...logs import write_log
 
-        path = Path(path).with_suffix(".csv")
-        path.parent.mkdir(parents=True, exist_ok=True)
         header = ["t_s"] + [f"u{i + 1}" for i in range(self.u.shape[1])]
         cols = [self.t, self.u]
         for r in self.roles:
@@ -57,13 +55,8 @@ class TrunkLog(Log):
             cols += [self.pos[r], self.quat[r]]
         header += [f"v{i + 1}" for i in range(self.voltage.shape[1])]
         rows = np.column_stack(cols + [self.voltage])
-        with path.open("w", newline="") as f:
-            w = csv.writer(f)
-            w.writerow(header)
-            w.writerows([[f"{v:.6f}" for v in row] for row in rows])
-        path.with_suffix(".json").write_text(json.dumps(
-            {"format": "softenvs-log/1", "roles": self.roles, **self.meta}, indent=2))
-        return path
+        return write_log(path, header, rows,
+                         {"format": "softenvs-log/1", "roles": self.roles, **self.meta})
 
 
 def motif_commands(motif: str, rng: np.random.Generator, n_segments: int = 3,

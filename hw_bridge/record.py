@@ -24,25 +24,13 @@ from typing import Any, Sequence
 import numpy as np
 
 from softenvs.logs import FORMAT
+from softenvs.outputs import fsync_dir  # one directory fsync for every writer
 
 __all__ = ["Recorder", "TableRecorder", "RecordError"]
 
 
 class RecordError(ValueError):
     """A log that cannot be opened (it exists already, bad columns) or a sample that cannot be written."""
-
-
-def _fsync_dir(path: Path) -> None:
-    try:
-        fd = os.open(path, os.O_RDONLY)
-    except OSError:
-        return
-    try:
-        os.fsync(fd)
-    except OSError:
-        pass
-    finally:
-        os.close(fd)
 
 
 def _write_json_atomic(path: Path, doc: dict) -> None:
@@ -55,7 +43,7 @@ def _write_json_atomic(path: Path, doc: dict) -> None:
     finally:
         os.close(fd)
     os.replace(tmp, path)
-    _fsync_dir(path.parent)
+    fsync_dir(path.parent)
 
 
 def _write_all(fd: int, data: bytes) -> None:
@@ -103,7 +91,7 @@ class TableRecorder:
             _write_json_atomic(self.sidecar, self.meta)
             _write_all(self._fd, (",".join(columns) + "\n").encode("ascii"))
             os.fsync(self._fd)
-            _fsync_dir(path.parent)
+            fsync_dir(path.parent)
         except BaseException:
             self.close_fd()
             raise

@@ -123,18 +123,11 @@ def load_model(path, env: str | None = None) -> dict:
 
 
 def read_text_utf8(path) -> str:
-    """A text file's content as UTF-8 (a leading BOM dropped); one-line ValueError naming the file
-    and the byte offset if it is not UTF-8 (e.g. latin-1), OSError messages with the file."""
-    p = Path(path)
-    try:
-        raw = p.read_bytes()
-    except OSError as exc:
-        raise ValueError(f"{p}: cannot read ({exc.strerror or exc})") from None
-    try:
-        return raw.decode("utf-8-sig")
-    except UnicodeDecodeError as exc:
-        raise ValueError(f"{p}: not UTF-8 text (byte {raw[exc.start]:#04x} at offset "
-                         f"{exc.start}); save it as UTF-8") from None
+    """A model file's text as UTF-8 (BOM dropped); one-line ValueError naming the file otherwise
+    (``softenvs.logs.read_text``)."""
+    from .logs import read_text
+
+    return read_text(path, ValueError)
 
 
 #: the measurement mapping of a pneumatic model file: field -> (length or None, lo, hi, unit)

@@ -138,7 +138,8 @@ def _umask() -> int:
     return m
 
 
-def _fsync_dir(d: Path) -> None:
+def fsync_dir(d: Path) -> None:
+    """fsync a directory (a rename in it is then durable); errors ignored (not every FS can)."""
     try:
         fd = os.open(d, os.O_RDONLY)
     except OSError:
@@ -172,7 +173,7 @@ def atomic_paths(*paths):
         for tmp, t in zip(temps, targets):
             os.replace(tmp, t)
         for d in {t.parent for t in targets}:
-            _fsync_dir(d)
+            fsync_dir(d)
     except OSError as e:  # disk full, permissions changed meanwhile: one line, not a traceback
         where = e.filename or ", ".join(map(str, targets))
         raise OutputError(f"cannot write {where}: {e.strerror or e}") from None

@@ -225,7 +225,8 @@ class SoftRobotEnv(gym.Env):
 
     def _achieved_goal(self) -> np.ndarray:
         """What the last reward measured (subclasses: tip/platform position or tip direction)."""
-        raise NotImplementedError
+        raise TypeError(f"{type(self).__name__} defines no _achieved_goal(), which "
+                        "observation='goal' needs")
 
     def _out(self, obs: np.ndarray):
         """The observation as returned: the flat vector, or the goal Dict (observation="goal")."""

@@ -22,6 +22,7 @@
 from __future__ import annotations
 
 import multiprocessing as mp
+import time
 
 import numpy as np
 
@@ -188,7 +189,9 @@ def _fit_candidate(args):
                      train_fraction=train_fraction, max_nfev=80,
                      free_nominal=REGISTRY[name].refit_nominal,
                      fixed={n: v for n, v in base_kw["effects"].items()})
+    c0 = time.process_time()
     r = cal.fit()
+    r.cpu_s = time.process_time() - c0
     return name, r
 
 

@@ -147,6 +147,7 @@ class FitResult:
     train: np.ndarray
     n_evals: int
     flags: list = field(default_factory=list)
+    cpu_s: float = 0.0  # CPU seconds of the fit (set by diagnose's candidate workers)
 
     def residual(self, log: Log) -> np.ndarray:
         return self.sim_pos - log.positions()

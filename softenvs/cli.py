@@ -228,6 +228,21 @@ def _sim_from(a):
     return Simulator(robot, parse_effects(eff, robot), meas)
 
 
+def _period_arg(a) -> None:
+    """--period S as a float (s), before any work: finite and > 0, and on a log (demo: --log)."""
+    from .timestamps import check_period
+
+    if getattr(a, "period", None) is None:
+        return
+    if a.cmd == "demo" and not a.log:
+        raise UsageError("--period applies to the log given by --log; the demo's own log is "
+                         "evenly sampled")
+    try:
+        a.period = check_period(a.period)
+    except ValueError as e:
+        raise UsageError(str(e)) from None
+
+
 def _checked_log(a, robot, fits: bool):
     """``a.log`` loaded and checked before any work (softenvs.logcheck): its commands against
     ``robot``'s range [0, p_max] bar (clipped with --allow-out-of-range) and, when ``fits``, the
@@ -236,8 +251,12 @@ def _checked_log(a, robot, fits: bool):
     from .logcheck import check_log_commands, pneumatic_range
     from .logs import load_log
 
+    from .timestamps import print_notes
+
     # a sidecar of another env: one-line error (demo has no --env: its robot is the flagship's)
-    log = load_log(a.log, p_max=None, env=getattr(a, "env", None))
+    log = load_log(a.log, p_max=None, env=getattr(a, "env", None),
+                   period=getattr(a, "period", None))
+    print_notes(a.log, log)  # --period used, or uneven sampling: one stderr line
     check_log_commands(a.log, log, pneumatic_range(robot, log),
                        nominal_params(robot) if fits else None,
                        getattr(a, "allow_out_of_range", False))
@@ -385,8 +404,8 @@ def cmd_diagnose(a):
     doc, extras = _run_with_bar("diagnosing", diagnose, log, a.env, robot, eff_model,
                                     start_nominal=None,
                                     train_fraction=a.train_fraction, log_name=str(a.log))
-    _print_ranking(doc)
-    _write_text(a.json, json.dumps(doc, indent=2))
+    _print_ranking(doc)  # the JSON with the data checks (time_stamps among them)
+    _write_text(a.json, json.dumps({**doc, "data_checks": extras["checks"]}, indent=2))
     if a.report:
         diagnose_report(log, doc, extras, robot, a.log, a.env, a.report)
 
@@ -427,7 +446,8 @@ def cmd_demo(a):
               f"from the diagnosis (it is '{hidden}')")
     doc, extras = _run_with_bar("diagnosing", diagnose, log, env, robot, {}, log_name=log_path)
     _print_ranking(doc)
-    _write_text(out / "diagnosis.json", json.dumps(doc, indent=2))
+    _write_text(out / "diagnosis.json", json.dumps({**doc, "data_checks": extras["checks"]},
+                                                   indent=2))
     diagnose_report(log, doc, extras, robot, log_path, env, out / "report.html")
     top = doc["ranking"][0]["effect"]
     kw = start_from(extras["base"])
@@ -556,7 +576,10 @@ def _generic_checked_log(a, ad, fits: bool):
     ``fits``, the excitation of every nominal parameter (``ad.nominal``)."""
     from .logcheck import check_log_commands
 
-    log = ad.load_log(a.log, check_range=False)
+    from .timestamps import print_notes
+
+    log = ad.load_log(a.log, check_range=False, period=getattr(a, "period", None))
+    print_notes(a.log, log)  # --period used, or uneven sampling: one stderr line
     check_log_commands(a.log, log, ad.command_range(), ad.nominal if fits else None,
                        getattr(a, "allow_out_of_range", False))
     return log
@@ -629,7 +652,10 @@ def generic_diagnose(a, ad):
                                start if a.model is not None else None,
                                train_fraction=a.train_fraction, log_name=str(a.log))
     _print_ranking(doc)
-    _write_text(a.json, json.dumps(doc, indent=2, default=float))
+    from .timestamps import entry  # the data checks: the time stamps as read
+
+    _write_text(a.json, json.dumps({**doc, "data_checks": {"time_stamps": entry(log)}},
+                                   indent=2, default=float))
     if a.report:
         from .verdict import RANKING_COLUMNS, html_section, ranking_rows
 
@@ -701,6 +727,13 @@ def build_parser() -> argparse.ArgumentParser:
         p.add_argument("--model", default=None, help="fitted model file (YAML)")
         if log:
             allow_out_of_range(p)
+            period(p)
+
+    def period(p):
+        p.add_argument("--period", default=None, metavar="S",
+                       help="sampling period in s (finite, > 0): time the log's rows by "
+                            "index x S instead of its time stamps, for stamps that repeat "
+                            "(coarse clocks); default: the stamps (repeated ones are refused)")
 
     def allow_out_of_range(p):
         p.add_argument("--allow-out-of-range", action="store_true",
@@ -763,6 +796,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--commands", type=int, default=200)
     p.add_argument("--seed", type=int, default=0)
     allow_out_of_range(p)
+    period(p)
     force(p)
     p.set_defaults(fn=cmd_demo)
     from .minari_io import add_cli as add_minari_cli  # export-minari (minari imported lazily)
@@ -873,6 +907,7 @@ def _main(argv=None) -> int:
         return int(e.code or 0)
     try:
         _preflight(a)  # every output checked before any work
+        _period_arg(a)
         resolve_env(a)
         ad = _generic_adapter(a.env) if hasattr(a, "env") and a.cmd != "list" else None
         if ad is not None:

@@ -139,6 +139,8 @@ def correlations(residual: np.ndarray, log: Log, max_lag: int = 20) -> dict:
 
 
 def data_checks(log: Log, robot) -> dict:
+    from .timestamps import entry as time_stamps_entry
+
     dt = np.diff(log.t)
     u = log.u
     active = (u > 0.05).mean(axis=0)
@@ -155,6 +157,7 @@ def data_checks(log: Log, robot) -> dict:
         "unexcited_chambers": [int(i + 1) for i in np.nonzero(active < 0.02)[0]],
         "motion_by_samples_since_change_mm": prof,
         "motion_peak_lag_samples": int(np.argmax(prof)) if prof else 0,
+        "time_stamps": time_stamps_entry(log),  # resolution, repeats, unevenness, --period
     }
 
 

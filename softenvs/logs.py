@@ -100,14 +100,16 @@ def write_log(path, header, rows, meta: dict) -> Path:
     return path
 
 
-def read_robot_csv(path, want, env_id: str, min_rows: int = 1):
+def read_robot_csv(path, want, env_id: str, min_rows: int = 1, period: float | None = None):
     """A robot log's CSV and JSON sidecar, checked cell by cell (the PAUL, trunk and DTPM logs).
 
     ``want``: the expected header (list), or a callable ``(header, meta) -> list`` when it depends
     on the sidecar (e.g. the trunk's roles). Returns (csv path, data (N, C) float, meta dict).
     One-line ValueErrors name the file, and the row and column where there is one: missing file,
-    bad header, wrong column count, non-numeric or non-finite cells, non-increasing ``t_s``,
-    invalid sidecar JSON or another env's sidecar.
+    bad header, wrong column count, non-numeric or non-finite cells, decreasing or (without
+    ``period``) repeated ``t_s`` (softenvs.timestamps.check_time), invalid sidecar JSON or
+    another env's sidecar. ``period`` (s): ``t_s`` becomes ``index * period``;
+    ``meta["time_stamps"]`` describes the stamps as read.
     """
     path = Path(path)
     if path.suffix != ".csv" and (path.suffix == ".json" or not path.is_file()):
@@ -139,9 +141,10 @@ def read_robot_csv(path, want, env_id: str, min_rows: int = 1):
             if not np.isfinite(x):
                 raise ValueError(f"{path}: row {i} column {want[j]}: not finite: {v!r}")
             data[i - 2, j] = x
-    bad = np.nonzero(np.diff(data[:, 0]) <= 0)[0]
-    if len(bad):
-        raise ValueError(f"{path}: row {bad[0] + 3} column t_s: time does not increase")
+    from .timestamps import check_time
+
+    data[:, 0], ts = check_time(path, data[:, 0], "t_s", period)
+    meta["time_stamps"] = ts.as_dict("t_s")
     meta.setdefault("env", env_id)
     return path, data, meta
 
@@ -258,12 +261,12 @@ def _need(path, header, cols):
         raise LogError(f"{path}: missing column(s) {', '.join(missing)}")
 
 
-def _check_time(path, header, t, col):
-    bad = np.nonzero(np.diff(t) <= 0)[0]
-    if bad.size:
-        k = int(bad[0])
-        raise LogError(f"{path}: row {k + 3}, column {col!r}: time does not increase "
-                       f"({t[k + 1]} after {t[k]})")
+def _check_time(path, header, t, col, period=None):
+    """(time, its meta entry): softenvs.timestamps.check_time on column ``col``."""
+    from .timestamps import check_time
+
+    t2, ts = check_time(path, t, col, period)
+    return t2, ts.as_dict(col)
 
 
 def _check_pressure(path, header, data, cols, p_max):
@@ -294,12 +297,13 @@ def is_korn_raw(header: list[str]) -> bool:
     return "time" in header and "p1" in header and any(h.endswith("_pos_x") for h in header)
 
 
-def import_korn_raw(path, header, data, p_max: float = 1.8) -> Log:
+def import_korn_raw(path, header, data, p_max: float = 1.8, period: float | None = None) -> Log:
     """Raw EM logs of the flagship (data/korn2026): roles from the data, not the letters.
 
     The sensor that barely moves is the base; of the others the nearer (mean distance) is the
     proximal tip and the farther the distal tip. Positions become mm in the base sensor's mean
     frame (its quaternion is scalar-last); the remaining mounting transform is fitted later.
+    ``period`` (s): the time is ``index * period`` instead of the ``time`` stamps (load_log).
     """
     path = Path(path)
     pcols = sorted((h for h in header if h[:1] == "p" and h[1:].isdigit()), key=lambda h: int(h[1:]))
@@ -310,7 +314,9 @@ def import_korn_raw(path, header, data, p_max: float = 1.8) -> Log:
     if len(sensors) < 2:
         raise LogError(f"{path}: needs a base sensor and at least one tip sensor, found {sensors}")
     t = data[:, header.index("time")]
-    _check_time(path, header, t, "time")
+    t_rel, stamps = _check_time(path, header, t, "time", period)
+    if period is None:
+        t_rel = t_rel - t[0]  # seconds since the first sample; meta keeps the unix time
     _check_pressure(path, header, data, pcols, p_max)
     P = {s: data[:, [header.index(f"{s}_pos_{a}") for a in "xyz"]] for s in sensors}
     motion = {s: float(np.linalg.norm(P[s].std(axis=0))) for s in sensors}
@@ -337,20 +343,25 @@ def import_korn_raw(path, header, data, p_max: float = 1.8) -> Log:
     meta = {"env": "SoftPneumatic2Seg-v0" if len(pcols) == 6 else "SoftPneumatic1Seg-v0",
             "source": str(path), "source_format": "korn-raw",
             "sensor_roles": {"base": base, **{r: s for r, s in zip(roles, order)}},
-            "base_sensor_motion_mm": motion[base], "t0_unix_s": float(t[0])}
-    return Log(t - t[0], u, pos, meta)
+            "base_sensor_motion_mm": motion[base], "t0_unix_s": float(t[0]),
+            "time_stamps": stamps}
+    return Log(t_rel, u, pos, meta)
 
 
-def load_log(path, p_max: float | None = 1.8, env: str | None = None) -> Log:
+def load_log(path, p_max: float | None = 1.8, env: str | None = None,
+             period: float | None = None) -> Log:
     """Read a canonical log or a raw korn2026 EM log (detected by its header). p_max: pressures
     outside [0, p_max] bar are refused; None leaves the range to the caller (softenvs.logcheck).
-    env: the env the log is read as; a sidecar naming another env is refused (read_sidecar)."""
+    env: the env the log is read as; a sidecar naming another env is refused (read_sidecar).
+    period: the sampling period (s) that replaces the time stamps by ``index * period``; without
+    it, repeated stamps are refused (softenvs.timestamps); ``meta["time_stamps"]`` describes
+    the stamps as read."""
     path = Path(path)
     if not path.exists():
         raise LogError(f"{path}: no such file")
     header, data = _read_table(path)
     if is_korn_raw(header):
-        return import_korn_raw(path, header, data, p_max)
+        return import_korn_raw(path, header, data, p_max, period)
     _need(path, header, ["t_s"])
     ucols = [h for h in header if h[:1] == "u" and h[1:].isdigit()]
     if not ucols:
@@ -360,13 +371,13 @@ def load_log(path, p_max: float | None = 1.8, env: str | None = None) -> Log:
         raise LogError(f"{path}: missing measured columns <role>_x_mm/_y_mm/_z_mm")
     for r in roles:
         _need(path, header, [f"{r}_{a}_mm" for a in "xyz"])
-    t = data[:, header.index("t_s")]
-    _check_time(path, header, t, "t_s")
+    t, stamps = _check_time(path, header, data[:, header.index("t_s")], "t_s", period)
     _check_pressure(path, header, data, ucols, p_max)
     meta = {}
     side = path.with_suffix(".json")
     if side.exists():
         meta = read_sidecar(side, env, units_env="SoftPneumatic2Seg-v0")  # columns in bar, mm
+    meta["time_stamps"] = stamps
     pos = {r: data[:, [header.index(f"{r}_{a}_mm") for a in "xyz"]] for r in roles}
     for r in roles:
         if np.linalg.norm(pos[r].std(axis=0)) < 1e-4:

@@ -23,7 +23,9 @@ def test_synth_calibrate_diagnose_for_paul(tmp_path, capsys):
     assert main(["diagnose", str(log), "--env", "PaulSegment-v0", "--json", str(dj)]) == 0
     d = json.loads(dj.read_text())
     assert set(d) == {"env", "log", "baseline", "noise_floor_mm", "ranking", "considered",
-                      "verdict"}
+                      "verdict", "data_checks"}
+    ts = d["data_checks"]["time_stamps"]  # softenvs.timestamps: the synth's even 2.5 s rows
+    assert ts["repeats"] is False and ts["replaced_by_period"] is False and not ts["uneven"]
     assert {r["effect"] for r in d["ranking"]} == {"crosstalk", "payload", "sensor_nonlinearity"}
 
 

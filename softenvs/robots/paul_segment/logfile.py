@@ -18,12 +18,13 @@ HEADER = (["t_s", "u1", "u2", "u3"] + [f"tip_{a}_mm" for a in "xyz"]
           + ["v1_V", "v2_V", "v3_V"])
 
 
-def load_paul_log(path, t_max_ms: float | None = 1000.0) -> PaulLog:
+def load_paul_log(path, t_max_ms: float | None = 1000.0, period: float | None = None) -> PaulLog:
     """A PaulLog from ``path`` (.csv, or its stem); ValueError on a malformed file. t_max_ms:
-    the valve-time range checked (ms); None leaves it to the caller (softenvs.logcheck)."""
+    the valve-time range checked (ms); None leaves it to the caller (softenvs.logcheck).
+    period: sampling period (s) replacing ``t_s`` by ``index * period`` (read_robot_csv)."""
     path, data, meta = read_robot_csv(
         path, lambda header, _: HEADER + (["load_segments"] if header[-1:] == ["load_segments"]
-                                          else []), ENV_ID, min_rows=2)
+                                          else []), ENV_ID, min_rows=2, period=period)
     t, u = data[:, 0], data[:, 1:4]
     if t_max_ms is not None:
         check_command_range(path, u, -t_max_ms, t_max_ms, "valve time", "ms", HEADER[1:4])

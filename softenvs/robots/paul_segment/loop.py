@@ -179,9 +179,10 @@ class PaulAdapter(LoopAdapter):
         return CommandRange(-self.robot.t_max_ms, self.robot.t_max_ms, "ms", "valve time",
                             ("u1", "u2", "u3"), rest=0.0)
 
-    def load_log(self, path, check_range: bool = True) -> PaulLog:
-        """The log at ``path``; ``check_range=False`` leaves the range to softenvs.logcheck."""
-        return load_paul_log(path, self.robot.t_max_ms if check_range else None)
+    def load_log(self, path, check_range: bool = True, period: float | None = None) -> PaulLog:
+        """The log at ``path``; ``check_range=False`` leaves the range to softenvs.logcheck;
+        ``period`` (s) replaces the time stamps by ``index * period``."""
+        return load_paul_log(path, self.robot.t_max_ms if check_range else None, period)
 
     def synth(self, n_commands: int, seed: int, effects=None, **kw) -> PaulLog:
         """A PAUL protocol log (2 rows per command: deflation, inflation); see synth.synth."""

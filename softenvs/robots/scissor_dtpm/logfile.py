@@ -18,10 +18,12 @@ CHANNELS = ("load_g", "theta1_enc_deg", "theta2_enc_deg")
 HEADER = (["t_s", "u1", "u2"] + [f"platform_{a}_mm" for a in "xyz"] + list(CHANNELS))
 
 
-def load_scissor_log(path, pwm_range=(K.PWM_MIN, K.PWM_MAX)) -> ScissorLog:
+def load_scissor_log(path, pwm_range=(K.PWM_MIN, K.PWM_MAX), period: float | None = None
+                     ) -> ScissorLog:
     """A ScissorLog from ``path`` (.csv, or its stem); ValueError on a malformed file.
-    pwm_range: the (lo, hi) us checked; None leaves it to the caller (softenvs.logcheck)."""
-    path, data, meta = read_robot_csv(path, HEADER, ENV_ID, min_rows=1)
+    pwm_range: the (lo, hi) us checked; None leaves it to the caller (softenvs.logcheck).
+    period: sampling period (s) replacing ``t_s`` by ``index * period`` (read_robot_csv)."""
+    path, data, meta = read_robot_csv(path, HEADER, ENV_ID, min_rows=1, period=period)
     t, u = data[:, 0], data[:, 1:3]
     if pwm_range is not None:
         check_command_range(path, u, pwm_range[0], pwm_range[1], "PWM", "us")

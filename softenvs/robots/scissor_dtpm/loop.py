@@ -277,9 +277,11 @@ class DtpmAdapter(LoopAdapter):
         return CommandRange(float(K.PWM_MIN), float(K.PWM_MAX), "us", "pulse width",
                             ("u1", "u2"), rest=None)
 
-    def load_log(self, path, check_range: bool = True) -> ScissorLog:
-        """The log at ``path``; ``check_range=False`` leaves the range to softenvs.logcheck."""
-        return load_scissor_log(path, (K.PWM_MIN, K.PWM_MAX) if check_range else None)
+    def load_log(self, path, check_range: bool = True, period: float | None = None
+                 ) -> ScissorLog:
+        """The log at ``path``; ``check_range=False`` leaves the range to softenvs.logcheck;
+        ``period`` (s) replaces the time stamps by ``index * period``."""
+        return load_scissor_log(path, (K.PWM_MIN, K.PWM_MAX) if check_range else None, period)
 
     def synth(self, n_commands: int, seed: int, effects=None, **kw) -> ScissorLog:
         """A seed-002-protocol log of n_commands held PWM pairs; see synth.synth."""

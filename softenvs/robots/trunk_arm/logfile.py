@@ -12,9 +12,11 @@ from ...logs import check_command_range, read_robot_csv
 from .synth import ENV_ID, TrunkLog
 
 
-def load_trunk_log(path, n_chambers: int = 12, p_max_kpa: float | None = 120.0) -> TrunkLog:
+def load_trunk_log(path, n_chambers: int = 12, p_max_kpa: float | None = 120.0,
+                   period: float | None = None) -> TrunkLog:
     """A TrunkLog from ``path`` (.csv, or its stem); ValueError on a malformed file. p_max_kpa:
-    top of the pressure range checked (kPa); None leaves it to the caller (softenvs.logcheck)."""
+    top of the pressure range checked (kPa); None leaves it to the caller (softenvs.logcheck).
+    period: sampling period (s) replacing ``t_s`` by ``index * period`` (read_robot_csv)."""
     roles = []
 
     def want(header, meta):  # roles from the sidecar, else from the header
@@ -24,7 +26,7 @@ def load_trunk_log(path, n_chambers: int = 12, p_max_kpa: float | None = 120.0) 
                    + [f"{r}_q{a}" for a in "wxyz"]]
                 + [f"v{i + 1}" for i in range(n_chambers)])
 
-    path, data, meta = read_robot_csv(path, want, ENV_ID, min_rows=2)
+    path, data, meta = read_robot_csv(path, want, ENV_ID, min_rows=2, period=period)
     t, u = data[:, 0], data[:, 1:1 + n_chambers]
     if p_max_kpa is not None:
         check_command_range(path, u, 0.0, p_max_kpa, "pressure", "kPa")

@@ -252,10 +252,11 @@ class TrunkAdapter(LoopAdapter):
         return CommandRange(0.0, float(self.robot.p_max), "kPa", "pressure",
                             tuple(f"u{i + 1}" for i in range(self.robot.n_chambers)), rest=0.0)
 
-    def load_log(self, path, check_range: bool = True) -> TrunkLog:
-        """The log at ``path``; ``check_range=False`` leaves the range to softenvs.logcheck."""
+    def load_log(self, path, check_range: bool = True, period: float | None = None) -> TrunkLog:
+        """The log at ``path``; ``check_range=False`` leaves the range to softenvs.logcheck;
+        ``period`` (s) replaces the time stamps by ``index * period``."""
         return load_trunk_log(path, self.robot.n_chambers,
-                              self.robot.p_max if check_range else None)
+                              self.robot.p_max if check_range else None, period)
 
     def synth(self, n_commands: int, seed: int, effects=None, **kw) -> TrunkLog:
         """A trunk log of n_commands holds (seed 003 motifs); see synth.synth."""

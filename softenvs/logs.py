@@ -171,19 +171,20 @@ LOG_UNITS = {
 }
 
 
-def read_text(path) -> str:
-    """A log file's text as UTF-8 (a leading BOM dropped); one-line LogError naming the file
-    otherwise (unreadable, or not UTF-8, e.g. latin-1: the byte and its offset)."""
+def read_text(path, error: type[Exception] = LogError) -> str:
+    """A text file's content as UTF-8 (a leading BOM dropped); a one-line ``error`` naming the
+    file otherwise (unreadable, or not UTF-8, e.g. latin-1: the byte and its offset). Logs,
+    sidecars and model files are all read through it."""
     path = Path(path)
     try:
         raw = path.read_bytes()
     except OSError as exc:
-        raise LogError(f"{path}: cannot read ({exc.strerror or exc})") from None
+        raise error(f"{path}: cannot read ({exc.strerror or exc})") from None
     try:
         return raw.decode("utf-8-sig")
     except UnicodeDecodeError as exc:
-        raise LogError(f"{path}: not UTF-8 text (byte {raw[exc.start]:#04x} at offset "
-                       f"{exc.start}); save it as UTF-8") from None
+        raise error(f"{path}: not UTF-8 text (byte {raw[exc.start]:#04x} at offset "
+                    f"{exc.start}); save it as UTF-8") from None
 
 
 def _check_separator(path, header_cells) -> None:

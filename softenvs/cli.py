@@ -10,6 +10,7 @@ be writable; outputs go to a temporary file renamed into place.
 from __future__ import annotations
 
 import argparse
+import html
 import json
 import sys
 from pathlib import Path
@@ -57,9 +58,11 @@ def _preflight(a) -> None:
 
 
 def _write_text(path, text: str) -> None:
+    """Write an output atomically and say so (every command prints the paths it wrote)."""
     from .outputs import write_text
 
     write_text(path, text)
+    print(f"wrote {path}")
 
 
 def _robot_and_model(env: str, model: str | None):
@@ -132,7 +135,8 @@ class _Lines:
             return
         self.last = now
         el = now - self.t0
-        eta = f", about {el / done * (total - done):.0f} s left" if total and done else ""
+        eta = (f", about {el / done * (total - done):.0f} s left"
+               if total and 0 < done < total else "")
         self._say(f"{label} ({done}/{total or '?'}, {el:.0f} s{eta})")
 
     def __exit__(self, *exc):
@@ -367,6 +371,38 @@ def cmd_calibrate(a):
     print(f"wrote {out}")
 
 
+def next_step(doc: dict, log_path, env: str, model=None) -> str:
+    """What to run after a diagnosis, from its verdict: the calibrate command that adds the
+    effects that help, or why there is nothing to add from the library."""
+    v = doc.get("verdict") or {}
+    kind = v.get("kind")
+    base = f"softenvs calibrate {log_path} --env {env}" + (f" --model {model}" if model else "")
+    if kind == "explained":
+        return "nothing to add: the model is within the noise; " + base + " --out model.yaml"
+    if kind == "unexplained" or not doc["ranking"]:
+        return ("no effect in the library explains the residual (see the verdict); write the "
+                "missing effect, or split the log where the verdict finds a change point")
+    names = v.get("effects") or [doc["ranking"][0]["effect"]]
+    return base + " --effects +" + ",".join(names) + " --out model.yaml"
+
+
+def _checks_table(checks: dict) -> str:
+    """The data checks as a two-column table (lists joined, floats to 4 digits)."""
+    from . import report as rp
+
+    def fmt(v):
+        if isinstance(v, float):
+            return f"{v:.4g}"
+        if isinstance(v, (list, tuple)):
+            return ", ".join(fmt(x) for x in v) or "none"
+        if isinstance(v, dict):
+            return "; ".join(f"{k}: {fmt(x)}" for k, x in v.items())
+        return str(v)
+
+    return rp.table([{"check": k.replace("_", " "), "value": fmt(v)} for k, v in checks.items()],
+                    ["check", "value"])
+
+
 def diagnose_report(log, doc, extras, robot, log_path, env, out_html):
     from . import report as rp
 
@@ -374,8 +410,9 @@ def diagnose_report(log, doc, extras, robot, log_path, env, out_html):
     res = base.residual(log)
     from .verdict import RANKING_COLUMNS, html_section, ranking_rows
 
-    secs = [html_section(doc), ("ranking", rp.table(ranking_rows(doc), RANKING_COLUMNS)),
-            ("data checks", "<pre>" + json.dumps(extras["checks"], indent=1) + "</pre>"),
+    secs = [html_section(doc), ("next step", f"<pre>{html.escape(next_step(doc, log_path, env))}</pre>"),
+            ("ranking", rp.table(ranking_rows(doc), RANKING_COLUMNS)),
+            ("data checks", _checks_table(extras["checks"])),
             ("where the model fails over the workspace",
              rp._png(rp.fig_workspace_error(log, base.sim_pos))),
             ("loops", rp._png(rp.fig_loops(log, res, robot))),
@@ -389,10 +426,6 @@ def diagnose_report(log, doc, extras, robot, log_path, env, out_html):
                      rp._png(rp.fig_time(log, f.sim_pos, f"with {r['effect']}: held-out "
                                                           f"{f.heldout_rmse_mm:.3f} mm",
                                          train=base.train))))
-    if doc["ranking"]:
-        top = doc["ranking"][0]["effect"]
-        secs.append(("next step", f"<pre>softenvs calibrate {log_path} --env {env} "
-                                  f"--effects +{top} --out model.yaml</pre>"))
     _write_text(out_html, rp.page(f"diagnosis of {Path(log_path).name}", secs))
 
 
@@ -402,12 +435,22 @@ def cmd_diagnose(a):
     robot, eff_model, _ = _robot_and_model(a.env, a.model)
     log = _checked_log(a, robot, fits=True)
     doc, extras = _run_with_bar("diagnosing", diagnose, log, a.env, robot, eff_model,
-                                    start_nominal=None,
-                                    train_fraction=a.train_fraction, log_name=str(a.log))
-    _print_ranking(doc)  # the JSON with the data checks (time_stamps among them)
-    _write_text(a.json, json.dumps({**doc, "data_checks": extras["checks"]}, indent=2))
+                                start_nominal=None, train_fraction=a.train_fraction,
+                                log_name=str(a.log), candidates=_candidates_arg(a))
+    _print_ranking(doc)
+    print(f"next: {next_step(doc, a.log, a.env, a.model)}")
+    if a.json:  # with the data checks (time_stamps among them)
+        _write_text(a.json, json.dumps({**doc, "data_checks": extras["checks"]}, indent=2))
     if a.report:
         diagnose_report(log, doc, extras, robot, a.log, a.env, a.report)
+
+
+def _candidates_arg(a) -> list[str] | None:
+    """--candidates e1,e2 as a list (None: every candidate of the robot)."""
+    spec = getattr(a, "candidates", None)
+    if not spec:
+        return None
+    return [n.strip() for n in spec.split(",") if n.strip()]
 
 
 def _print_ranking(doc):
@@ -420,6 +463,12 @@ def _print_ranking(doc):
               + (f", 95 % CI {100 * ci[0]:+.0f} .. {100 * ci[1]:+.0f} %" if ci else "") + ")")
     if "verdict" in doc:
         print(f"verdict: {doc['verdict']['kind']}: {doc['verdict']['text']}")
+
+
+#: the demo's log length and how many candidates it fits (the strongest residual signatures
+#: first): the loop in about a minute of compute on two cores; diagnose itself fits every one
+DEMO_COMMANDS = 60
+DEMO_SCREEN = 4
 
 
 def cmd_demo(a):
@@ -444,14 +493,17 @@ def cmd_demo(a):
         log_path = str(log.save(out / "demo_log.csv"))
         print(f"synthesised {log_path}: {a.commands} commands, hidden effect kept secret "
               f"from the diagnosis (it is '{hidden}')")
-    doc, extras = _run_with_bar("diagnosing", diagnose, log, env, robot, {}, log_name=log_path)
+    doc, extras = _run_with_bar("diagnosing", diagnose, log, env, robot, {}, log_name=log_path,
+                                screen=DEMO_SCREEN)
+    screened = [c["effect"] for c in doc["considered"] if c.get("why", "").startswith("screened")]
+    print(f"fitted the {len(doc['ranking'])} candidates whose residual signature is strongest "
+          f"(screened out: {', '.join(screened) or 'none'}; 'softenvs diagnose' fits all)")
     _print_ranking(doc)
     _write_text(out / "diagnosis.json", json.dumps({**doc, "data_checks": extras["checks"]},
                                                    indent=2))
     diagnose_report(log, doc, extras, robot, log_path, env, out / "report.html")
     top = doc["ranking"][0]["effect"]
-    kw = start_from(extras["base"])
-    kw["effects"][top] = {}
+    kw = start_from(extras["fits"][top])  # warm start: the diagnosis already fitted it
     fit = _run_with_bar(f"calibrating with {top}", fit_model, log, env, robot, **kw)
     from .modelfile import save_model
 
@@ -648,25 +700,40 @@ def generic_diagnose(a, ad):
 
     log = _generic_checked_log(a, ad, fits=True)
     start, eff_model, _ = _generic_model(a, ad)
-    doc, _ = _run_with_spinner("diagnosing", generic.diagnose, log, ad, eff_model,
-                               start if a.model is not None else None,
-                               train_fraction=a.train_fraction, log_name=str(a.log))
+    cands = _candidates_arg(a)
+    if cands is not None:
+        bad = [n for n in cands if n not in ad.candidates()]
+        if bad:
+            raise UsageError(f"unknown candidate effect(s) {', '.join(bad)} for {ad.env_id}; "
+                             f"known: {', '.join(ad.candidates())}")
+    doc, extras = _run_with_spinner("diagnosing", generic.diagnose, log, ad, eff_model,
+                                    start if a.model is not None else None,
+                                    train_fraction=a.train_fraction, log_name=str(a.log),
+                                    candidates=cands)
     _print_ranking(doc)
-    from .timestamps import entry  # the data checks: the time stamps as read
+    print(f"next: {next_step(doc, a.log, a.env, a.model)}")
+    if a.json:  # with the data checks: the time stamps as read (softenvs.timestamps)
+        from .timestamps import entry
 
-    _write_text(a.json, json.dumps({**doc, "data_checks": {"time_stamps": entry(log)}},
-                                   indent=2, default=float))
+        _write_text(a.json, json.dumps({**doc, "data_checks": {"time_stamps": entry(log)}},
+                                       indent=2, default=float))
     if a.report:
+        from .loop.compare import fig_channels
         from .verdict import RANKING_COLUMNS, html_section, ranking_rows
 
+        meas = np.asarray(ad.measured(log), float)
         secs = [html_section(doc),
+                ("next step", f"<pre>{html.escape(next_step(doc, a.log, a.env, a.model))}</pre>"),
                 ("ranking (improvement: fall of the noise-weighted held-out score)",
-                 rp.table(ranking_rows(doc), RANKING_COLUMNS))]
-        if doc["ranking"]:
-            top = doc["ranking"][0]["effect"]
-            eff = f"+{top} --model {a.model}" if a.model else top
-            secs.append(("next step", f"<pre>softenvs calibrate {a.log} --env {a.env} "
-                                      f"--effects {eff} --out model.yaml</pre>"))
+                 rp.table(ranking_rows(doc), RANKING_COLUMNS)),
+                ("current model: measured vs simulated",
+                 rp._png(fig_channels(log, ad, extras["base"].pred, meas,
+                                      train_fraction=a.train_fraction)))]
+        for r in doc["ranking"][:1]:
+            f = extras["fits"][r["effect"]]
+            secs.append((f"with {r['effect']}", rp._png(fig_channels(
+                log, ad, f.pred, meas, f"with {r['effect']}: held-out score "
+                f"{f.heldout_score:.3f} noise units", train_fraction=a.train_fraction))))
         _write_text(a.report, rp.page(f"diagnosis of {Path(a.log).name}", secs))
 
 
@@ -720,11 +787,14 @@ def build_parser() -> argparse.ArgumentParser:
 
     def common(p, log=True):
         if log:
-            p.add_argument("log")
+            p.add_argument("log", help="measured log: canonical CSV (+ JSON sidecar) or a raw "
+                                       "EM-tracker log of the flagship")
         p.add_argument("--env", default=None,
                        help="env id (" + ", ".join(ENVS) + "); default: the env the log's "
                             "sidecar names, else SoftPneumatic2Seg-v0")
-        p.add_argument("--model", default=None, help="fitted model file (YAML)")
+        p.add_argument("--model", default=None,
+                       help="model file from 'softenvs calibrate' (YAML); default: the nominal "
+                            "robot")
         if log:
             allow_out_of_range(p)
             period(p)
@@ -749,52 +819,84 @@ def build_parser() -> argparse.ArgumentParser:
 
         p.add_argument("--force", action="store_true", help=FORCE_HELP)
 
-    p = sub.add_parser("synth", help="synthesise a log with the seed-000 protocol")
+    F = argparse.ArgumentDefaultsHelpFormatter
+
+    def cmd(name, help, example):
+        return sub.add_parser(name, help=help, description=help, formatter_class=F,
+                              epilog="example:\n  " + example)
+
+    p = cmd("synth", "synthesise a log with the robot's own data protocol (the seed paper's), "
+            "optionally with hidden effects", "softenvs synth --env SoftPneumatic2Seg-v0 "
+            "--effects creep --commands 200 --seed 0 --out log.csv")
     common(p, log=False)
-    p.add_argument("--effects", default=None)
-    p.add_argument("--commands", type=int, default=500)
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--format", choices=["canonical", "korn-raw"], default="canonical")
+    p.add_argument("--effects", default=None,
+                   help="effects to hide in the log, e1,e2 (softenvs list effects --env ID); "
+                        "default: none")
+    p.add_argument("--commands", type=int, default=500, help="number of commands (holds)")
+    p.add_argument("--seed", type=int, default=0, help="random seed: fixes commands and noise")
+    p.add_argument("--format", choices=["canonical", "korn-raw"], default="canonical",
+                   help="canonical: CSV (t_s, commands, positions in mm) + JSON sidecar; "
+                        "korn-raw: the raw EM-tracker format of the flagship's lab")
     p.add_argument("--loads", default=None,
                    help="PaulSegment-v0: repeat the points under these loads (extra segments, "
                         "e.g. 0,1,2), recorded in the log")
     p.add_argument("--approach", choices=["direct", "bidirectional"], default=None,
                    help="ScissorDTPM-v0: 'bidirectional' precedes every target by a pre-position "
                         "50 us to a random side per servo, so joint play shows (default: direct)")
-    p.add_argument("--out", required=True)
+    p.add_argument("--out", required=True, help="log to write (CSV; the sidecar goes beside it)")
     force(p)
     p.set_defaults(fn=cmd_synth)
-    p = sub.add_parser("replay", help="run a log's commands through the simulator")
+    p = cmd("replay", "run a log's commands through the simulator and write the simulated, "
+            "noise-free log in the same format", "softenvs replay log.csv --model model.yaml "
+            "--out sim.csv")
     common(p)
-    p.add_argument("--out", required=True)
+    p.add_argument("--out", required=True, help="simulated log to write (CSV + sidecar)")
     force(p)
     p.set_defaults(fn=cmd_replay)
-    p = sub.add_parser("compare", help="error of the simulator against a log")
+    p = cmd("compare", "error of the simulator against a log, per sensor or channel, in its "
+            "unit (mm, V, rad, kg) and in noise units", "softenvs compare log.csv --model "
+            "model.yaml --report compare.html")
     common(p)
-    p.add_argument("--json")
-    p.add_argument("--report")
+    p.add_argument("--json", default=None, help="also write the numbers as JSON here")
+    p.add_argument("--report", default=None, help="write an HTML report (plots) here")
     force(p)
     p.set_defaults(fn=cmd_compare)
-    p = sub.add_parser("calibrate", help="fit the model (+ effects) and write a model file")
+    p = cmd("calibrate", "fit the nominal model (and effects) on the first commands, report the "
+            "error on the held-out rest, and write a model file for gym.make(ID, model=FILE)",
+            "softenvs calibrate log.csv --effects +creep --out model.yaml")
     common(p)
-    p.add_argument("--effects", default="none", help="auto | none | e1,e2 | +e1")
-    p.add_argument("--train-fraction", type=float, default=0.8)
-    p.add_argument("--out", required=True)
-    p.add_argument("--json")
+    p.add_argument("--effects", default="none",
+                   help="auto: add effects while the diagnosis finds one that helps; none: the "
+                        "nominal model; e1,e2: exactly these; +e1: --model's effects plus e1")
+    p.add_argument("--train-fraction", type=float, default=0.8,
+                   help="share of the commands fitted (first), the rest held out (1)")
+    p.add_argument("--out", required=True, help="model file to write (softenvs-model/1 YAML)")
+    p.add_argument("--json", default=None, help="also write the fit (parameters with units and "
+                                               "95 %% intervals, errors) as JSON here")
     force(p)
     p.set_defaults(fn=cmd_calibrate)
-    p = sub.add_parser("diagnose", help="rank the effects the model misses")
+    p = cmd("diagnose", "which physical effect is the model missing? Fits the model, adds each "
+            "candidate effect, ranks them by held-out error removed (with 95 %% bootstrap "
+            "intervals) and gives a verdict", "softenvs diagnose log.csv --report "
+            "diagnosis.html --json diagnosis.json")
     common(p)
-    p.add_argument("--json", required=True)
-    p.add_argument("--report")
-    p.add_argument("--train-fraction", type=float, default=0.8)
+    p.add_argument("--candidates", default=None,
+                   help="only try these effects, e1,e2 (default: every effect the robot has)")
+    p.add_argument("--json", default=None, help="also write the diagnosis as JSON here")
+    p.add_argument("--report", default=None, help="write an HTML report (verdict, ranking, "
+                                                 "residual plots) here")
+    p.add_argument("--train-fraction", type=float, default=0.8,
+                   help="share of the commands fitted (first), the rest held out (1)")
     force(p)
     p.set_defaults(fn=cmd_diagnose)
-    p = sub.add_parser("demo", help="the whole loop on a built-in log (or --log)")
-    p.add_argument("--log", default=None)
-    p.add_argument("--out", default="demo_out")
-    p.add_argument("--commands", type=int, default=200)
-    p.add_argument("--seed", type=int, default=0)
+    p = cmd("demo", "the whole loop: synthesise a log with a hidden effect (or take --log), "
+            "diagnose it, add the effect named, calibrate, write a report and a model",
+            "softenvs demo --out demo_out")
+    p.add_argument("--log", default=None, help="run the loop on this flagship log instead")
+    p.add_argument("--out", default="demo_out", help="folder for the log, report and model")
+    p.add_argument("--commands", type=int, default=DEMO_COMMANDS,
+                   help="commands in the synthesised log")
+    p.add_argument("--seed", type=int, default=0, help="random seed of the synthesised log")
     allow_out_of_range(p)
     period(p)
     force(p)

@@ -777,6 +777,21 @@ GENERIC = {"synth": generic_synth, "calibrate": generic_calibrate, "diagnose": g
            "replay": generic_replay, "compare": generic_compare}
 
 
+class _HelpFormatter(argparse.ArgumentDefaultsHelpFormatter):
+    """Adds "(default: X)" to an option's help, unless it has no default (None, a flag) or its
+    help already says what the default is; keeps the example epilog's line breaks."""
+
+    def _get_help_string(self, action):
+        if action.default in (None, False) or "default" in (action.help or ""):
+            return action.help
+        return super()._get_help_string(action)
+
+    def _fill_text(self, text, width, indent):
+        return "\n".join(indent + line if line.startswith("  ") else
+                         argparse.HelpFormatter._fill_text(self, line, width, indent)
+                         for line in text.splitlines())
+
+
 def build_parser() -> argparse.ArgumentParser:
     from . import __version__
     from .registration import ENVS
@@ -819,11 +834,9 @@ def build_parser() -> argparse.ArgumentParser:
 
         p.add_argument("--force", action="store_true", help=FORCE_HELP)
 
-    F = argparse.ArgumentDefaultsHelpFormatter
-
     def cmd(name, help, example):
-        return sub.add_parser(name, help=help, description=help, formatter_class=F,
-                              epilog="example:\n  " + example)
+        return sub.add_parser(name, help=help, description=help.replace("%%", "%"),
+                              formatter_class=_HelpFormatter, epilog="example:\n  " + example)
 
     p = cmd("synth", "synthesise a log with the robot's own data protocol (the seed paper's), "
             "optionally with hidden effects", "softenvs synth --env SoftPneumatic2Seg-v0 "

@@ -82,6 +82,7 @@ def timing(n_commands: int, processes: int = 2, out: str | None = None) -> dict:
            "forward_us_after": 1e6 * float(np.median(f1)),
            "wall_forwards": wall / t_fwd, "cpu_main_s": cpu_main,
            "cpu_workers_s": cpu_workers,
+           "cpu_s": {n: f.cpu_s for n, f in ex["fits"].items()},
            "baseline_heldout_rmse_mm": doc["baseline"]["heldout_rmse_mm"],
            "ranking": [[r["effect"], r["heldout_rmse_mm"]] for r in doc["ranking"]],
            "n_evals": {"base": ex["base"].n_evals,

@@ -184,14 +184,20 @@ def balanced_improvement(base: FitResult, fit: FitResult, log: Log, classes) -> 
     return float(np.mean(vals) + min(0.0, min(vals))) if vals else 0.0
 
 
+# least_squares ftol of the candidate fits (the baseline keeps 1e-7): their trust-region paths
+# end in long zig-zags that lower the training cost by < 0.1 % over the last half of the steps
+CANDIDATE_FTOL = 1e-5
+
+
 def _fit_candidate(args):
-    log, env, robot, base_kw, name, train_fraction = args
+    log, env, robot, base_kw, name, train_fraction, warm = args
     eff = dict(base_kw["effects"])
     eff[name] = {}
     cal = Calibrator(log, env, robot, eff, start_nominal=base_kw["start_nominal"],
                      train_fraction=train_fraction, max_nfev=80,
                      free_nominal=REGISTRY[name].refit_nominal,
-                     fixed={n: v for n, v in base_kw["effects"].items()})
+                     fixed={n: v for n, v in base_kw["effects"].items()}, warm=warm,
+                     ftol=CANDIDATE_FTOL)
     c0 = time.process_time()
     r = cal.fit()
     r.cpu_s = time.process_time() - c0
@@ -241,7 +247,8 @@ def diagnose(log: Log, env: str, robot, model_effects: dict | None = None,
         order = sorted(cands, key=lambda n: -sig.get(n, 0.0))
         cands, screened = [n for n in cands if n in order[:screen]], order[screen:]
     base_kw = start_from(base)
-    jobs = [(log, env, robot, base_kw, n, train_fraction) for n in cands]
+    # each candidate's replays start their solves at the baseline's equilibria
+    jobs = [(log, env, robot, base_kw, n, train_fraction, base.equilibria) for n in cands]
     fits = {}
 
     def collect(it):

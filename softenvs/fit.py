@@ -22,6 +22,8 @@ every sample of a held-out command excluded from fitting (the state still runs t
 
 from __future__ import annotations
 
+import contextlib
+import ctypes
 import itertools
 from dataclasses import dataclass, field
 
@@ -30,9 +32,13 @@ from scipy.optimize import least_squares
 
 from .effects import REGISTRY, Effect
 from .logs import Log
-from .replay import replay
+from .replay import replay_static
 from .robots.pneumatic import spec as pspec
 from .sim.simulator import Measurement, Simulator
+
+# static solver force tolerance (N m) of fitting replays: they start warm at the last replay's
+# equilibria, and finite differences of step 1e-3 then agree with cold solves to ~1e-5
+FIT_TOL = 1e-11
 
 # non-smooth parameters searched on a grid before the smooth ones are fitted
 GRIDS = {
@@ -86,6 +92,37 @@ def apply_nominal(robot, values: dict) -> "pspec.RobotSpec":
                                   + values.get(f"chamber_angle_{i + 1}", 0.0))
     return r.replace(mount_roll=robot.mount_roll + values.get("mount_roll", 0.0),
                      connector_length=robot.connector_length * values.get("connector_scale", 1.0))
+
+
+@contextlib.contextmanager
+def one_blas_thread():
+    """Run the block with every loaded OpenBLAS on one thread (restored after). A fit's LAPACK
+    calls (the SVD of a tall Jacobian per trust-region step) gain nothing from threads, and with
+    the candidate pool on every core threaded OpenBLAS spins against itself: on 2 shared cores
+    an SVD took 15x longer. What threadpoolctl does, for OpenBLAS only (Linux; no-op
+    elsewhere)."""
+    libs = []
+    try:
+        with open("/proc/self/maps") as f:
+            paths = {ln.split()[-1] for ln in f if "openblas" in ln.lower() and ".so" in ln}
+        for path in sorted(paths):
+            lib = ctypes.CDLL(path)
+            for suffix in ("64_", ""):
+                get = getattr(lib, f"scipy_openblas_get_num_threads{suffix}", None) \
+                    or getattr(lib, f"openblas_get_num_threads{suffix}", None)
+                put = getattr(lib, f"scipy_openblas_set_num_threads{suffix}", None) \
+                    or getattr(lib, f"openblas_set_num_threads{suffix}", None)
+                if get is not None and put is not None:
+                    libs.append((put, int(get())))
+                    put(1)
+                    break
+    except OSError:
+        pass
+    try:
+        yield
+    finally:
+        for put, n in libs:
+            put(n)
 
 
 def kabsch(sim: np.ndarray, meas: np.ndarray):
@@ -148,6 +185,8 @@ class FitResult:
     n_evals: int
     flags: list = field(default_factory=list)
     cpu_s: float = 0.0  # CPU seconds of the fit (set by diagnose's candidate workers)
+    # static equilibrium q of every sample (N, nq) at the optimum: warm starts for other fits
+    equilibria: np.ndarray | None = field(default=None, repr=False)
 
     def residual(self, log: Log) -> np.ndarray:
         return self.sim_pos - log.positions()
@@ -163,7 +202,8 @@ class Calibrator:
                  start_nominal: dict | None = None, train_fraction: float = 0.8,
                  fixed: dict[str, dict] | None = None, max_nfev: int = 200,
                  freeze_nominal: bool = False, progress=None,
-                 free_nominal: tuple[str, ...] | None = None):
+                 free_nominal: tuple[str, ...] | None = None, warm: np.ndarray | None = None,
+                 ftol: float = 1e-7):
         self.log, self.env, self.robot0 = log, env, robot
         self.meas = log.positions()
         self.train = split_mask(log, train_fraction)
@@ -174,11 +214,15 @@ class Calibrator:
         self.nominal0 = {p.name: (start_nominal or {}).get(
             p.name, 0.0 if p.unit == "rad" else 1.0) for p in self.nominal_defs}
         self.max_nfev = max_nfev
+        self.ftol = ftol  # least_squares: stop when an accepted step lowers the cost by less
         self.freeze_nominal = freeze_nominal  # fit only effect parameters (diagnosis ranking)
         self.progress = progress  # callable(done, total, label) or None
         # nominal parameters refitted (prefixes); None: all of them
         self.free_nominal = free_nominal
         self.n_evals = 0
+        # per-sample equilibria (N, nq) each replay starts its solves from: a previous fit's
+        # (FitResult.equilibria), then always the last replay's (same solution, fewer steps)
+        self._warm = warm
         for n in self.effects_start:
             if n not in REGISTRY:
                 raise ValueError(f"unknown effect {n!r}; known: {sorted(REGISTRY)}")
@@ -247,7 +291,9 @@ class Calibrator:
         self.n_evals += 1
         if self.progress:
             self.progress(self.n_evals, self.max_nfev, "model evaluations")
-        return replay(Simulator(robot, effects), self.log.t, self.log.u)
+        pos, self._warm = replay_static(Simulator(robot, effects), self.log.t, self.log.u,
+                                        self._warm, FIT_TOL)
+        return pos
 
     def _residual(self, x, grid_choice):
         try:
@@ -287,6 +333,10 @@ class Calibrator:
         return choice
 
     def fit(self, progress=None) -> FitResult:
+        with one_blas_thread():
+            return self._fit()
+
+    def _fit(self) -> FitResult:
         x0 = self.x0()
         lay = self._layout()
         lo = np.array([l[3] for l in lay])
@@ -296,7 +346,7 @@ class Calibrator:
             scale = np.where(np.isfinite(hi - lo), (hi - lo) / 10, 1.0)
             res = least_squares(self._residual, x0, bounds=(lo, hi), args=(grid_choice,),
                                 x_scale=scale, diff_step=1e-3, max_nfev=self.max_nfev,
-                                xtol=1e-6, ftol=1e-7, method="trf")
+                                xtol=1e-6, ftol=self.ftol, method="trf")
         else:
             from scipy.optimize import OptimizeResult
 
@@ -309,7 +359,8 @@ class Calibrator:
 
         x = res.x
         robot, effects, nominal = self.build(x, grid_choice)
-        s = replay(Simulator(robot, effects), self.log.t, self.log.u)
+        s, q_eq = replay_static(Simulator(robot, effects), self.log.t, self.log.u, self._warm,
+                                FIT_TOL)
         st, mt = s[self.train].reshape(-1, 3), self.meas[self.train].reshape(-1, 3)
         R, t = kabsch(st, mt)
         sim_pos = s @ R.T + t
@@ -349,7 +400,7 @@ class Calibrator:
                                                 "identified": True}
         return FitResult(self.env, robot, measurement, effects, nominal,
                          rmse(err[self.train]), rmse(err[held]) if held.any() else float("nan"),
-                         per, params, sim_pos, self.train, self.n_evals, flags)
+                         per, params, sim_pos, self.train, self.n_evals, flags, equilibria=q_eq)
 
 
 def fit_model(log: Log, env: str, robot, effects: dict[str, dict] | None = None, **kw) -> FitResult:

@@ -32,6 +32,45 @@ def replay(sim, t: np.ndarray, u: np.ndarray, rng=None, noise: bool = False) -> 
     return out * 1e3
 
 
+def replay_static(sim, t: np.ndarray, u: np.ndarray, warm: np.ndarray | None = None,
+                  tol: float | None = None):
+    """``replay(sim, t, u)`` without noise for a softenvs ``Simulator``, faster: the command
+    changes are found at once, the sites are read only after a solve and turned into tip
+    positions for all samples together, and each solve can start from ``warm[k]`` (per-sample
+    equilibria (N, nq) of a previous replay of the same log, e.g. with nearby parameters);
+    ``tol``: the solver's force tolerance for this replay (a warm start stops just inside it,
+    where a cold Newton solve overshoots far below: a tighter one keeps finite differences of
+    warm-started replays as accurate). Returns (tip positions (N, n_tips, 3) mm, equilibria (N, nq))."""
+    if tol is not None:
+        sim.solver.tol = tol
+    sim.reset(np.random.default_rng(0))
+    n = len(t)
+    changed = np.ones(n, bool)
+    changed[1:] = np.any(u[1:] != u[:-1], axis=1)
+    dts = np.diff(np.asarray(t, float)).tolist()
+    d, tips, base = sim.data, sim.tip_sites, sim._base_site
+    if warm is not None and warm.shape != (n, sim.model.nq):
+        warm = None
+    P = np.empty((n, len(tips), 3))
+    Pb = np.empty((n, 3))
+    Rb = np.empty((n, 9))
+    Q = np.empty((n, sim.model.nq))
+    for k in range(n):
+        if changed[k]:
+            sim.command(u[k])
+        if sim.solve_static(None if warm is None else warm[k]) or k == 0:
+            P[k] = d.site_xpos[tips]
+            Pb[k] = d.site_xpos[base]
+            Rb[k] = d.site_xmat[base]
+            Q[k] = sim.q
+        else:  # nothing changed since the last solve: data is as it left it
+            P[k], Pb[k], Rb[k], Q[k] = P[k - 1], Pb[k - 1], Rb[k - 1], Q[k - 1]
+        if k + 1 < n:
+            sim.advance(dts[k])
+    p_r = np.einsum("nki,nij->nkj", P - Pb[:, None], Rb.reshape(n, 3, 3))  # Rb.T @ (p - pb)
+    return (p_r @ sim._R.T + sim._t0) * 1e3, Q
+
+
 def replay_log(sim, log: Log, env_id: str, noise: bool = False, seed: int = 0) -> Log:
     pos = replay(sim, log.t, log.u, np.random.default_rng(seed), noise)
     roles = ROLES[pos.shape[1]]

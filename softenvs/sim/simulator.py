@@ -165,19 +165,20 @@ class Simulator:
                 e.update_model(self.model, self.pressure, self.t, self.base)
 
     # ---------------------------------------------------------------- solving
-    def solve_static(self) -> None:
-        """Static equilibrium for the effective pressures now (quasi-static plant).
-
-        Skipped when neither the effective pressures nor the stiffness changed since the last
-        solve (holds without creep or drift), which leaves data exactly as that solve did."""
+    def solve_static(self, q0: np.ndarray | None = None) -> bool:
+        """Static equilibrium for the effective pressures now (quasi-static plant), warm-started
+        at ``q0`` (default: the last equilibrium). False when skipped: neither the effective
+        pressures nor the stiffness changed since the last solve (holds without creep or
+        drift), which leaves data exactly as that solve did."""
         ctrl = self.effective()
         self._update_plant()
         key = (ctrl.tobytes(), self.model.jnt_stiffness.tobytes())
         if key == self._last_key:
-            return
+            return False
         self.data.ctrl[:] = ctrl
-        self.q = self.solver.solve(self.q)
+        self.q = self.solver.solve(self.q if q0 is None else q0)
         self._last_key = key
+        return True
 
     def step_dynamic(self, u, period: float) -> None:
         """Hold command u for ``period`` seconds of time-stepped dynamics."""

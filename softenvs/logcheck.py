@@ -98,8 +98,13 @@ def moving(u: np.ndarray, rng: CommandRange) -> np.ndarray:
 
 
 def check_excitation(path, u: np.ndarray, rng: CommandRange, params) -> None:
-    """LogError unless some channel moves and every channel a parameter of ``params`` acts
-    through moves. params: objects with ``name`` and ``channels`` (indices, None: all)."""
+    """LogError unless some channel moves; one warning line on stderr naming the channels that
+    never move and the parameters of ``params`` that act only (cannot be identified) or partly
+    through them. params: objects with ``name`` and ``channels`` (indices, None: all).
+
+    Idle channels warn rather than refuse: lab logs often actuate one segment at a time (the
+    korn2026 logs do), and gravity still constrains the idle segment's parameters; the fit's own
+    interval check then flags what the log leaves unidentified."""
     u = np.asarray(u, float)
     m = moving(u, rng)
     idle = [i for i in range(len(m)) if not m[i]]
@@ -128,8 +133,9 @@ def check_excitation(path, u: np.ndarray, rng: CommandRange, params) -> None:
     names = ", ".join(rng.names[i] for i in idle)
     parts = ([f"cannot be identified: {', '.join(lost)}"] if lost else []) + (
         [f"only partly excited: {', '.join(partial)}"] if partial else [])
-    raise LogError(f"{path}: column{'s' if len(idle) > 1 else ''} {names} never "
-                   f"move{'' if len(idle) > 1 else 's'} ({state}); {'; '.join(parts)}")
+    print(f"softenvs: warning: {path}: column{'s' if len(idle) > 1 else ''} {names} never "
+          f"move{'' if len(idle) > 1 else 's'} ({state}); {'; '.join(parts)} by their commands "
+          "(the fit flags what the log leaves unidentified)", file=sys.stderr)
 
 
 def check_log_commands(path, log, rng: CommandRange, params=None, allow: bool = False) -> None:

@@ -152,8 +152,9 @@ def test_a_log_that_never_actuates_the_robot_is_refused(env, logs, tmp_path, cap
 
 
 @pytest.mark.parametrize("env", ENVS)
-def test_a_channel_that_never_moves_names_it_and_what_cannot_be_identified(env, logs, tmp_path,
-                                                                           capsys):
+def test_a_channel_that_never_moves_is_named_with_what_it_cannot_identify(env, logs, tmp_path,
+                                                                          capsys, monkeypatch):
+    """One warning line, and the fit goes ahead (a log of one segment at a time is normal)."""
     rest = ENVS[env][3]
     log0, rng, ad = _load(env, logs[env])
     # the flagship: segment 2 (u4..u6) idle; the others: the last channel
@@ -161,16 +162,28 @@ def test_a_channel_that_never_moves_names_it_and_what_cannot_be_identified(env, 
     bad = _mutated(logs[env], tmp_path / "idle.csv",
                    lambda u: u.__setitem__((slice(None), idle), rest))
     log, _, _ = _load(env, bad)
-    with pytest.raises(LogError) as ei:
-        check_log_commands(bad, log, rng, _nominal(env, ad))
-    msg = str(ei.value)
+    capsys.readouterr()
+    check_log_commands(bad, log, rng, _nominal(env, ad))
+    msg = capsys.readouterr().err
     names = ", ".join(rng.names[i] for i in idle)
-    assert "\n" not in msg and f"{names} never move" in msg
+    assert msg.count("\n") == 1 and msg.startswith("softenvs: warning:")
+    assert f"{names} never move" in msg
     lost = {"SoftPneumatic2Seg-v0": "cannot be identified: EI_scale_2, gain_scale_2, "
                                     "length_scale_2, chamber_angle_2",
             "ScissorDTPM-v0": "cannot be identified: servo2_offset_deg"}
     assert lost.get(env, "only partly excited: ") in msg
-    _refused(tmp_path, capsys, ["diagnose", str(bad), "--env", env], f"{names} never move")
+    # the CLI warns once and goes on to the fit (stopped here before it runs)
+    import softenvs.cli as cli
+    import softenvs.loop.generic as generic
+
+    def started(*a, **k):
+        raise cli.UsageError("the fit started")
+
+    monkeypatch.setattr(cli, "calibrate", started)
+    monkeypatch.setattr(generic, "calibrate", started)
+    rc = main(["calibrate", str(bad), "--env", env, "--out", str(tmp_path / "m.yaml")])
+    err = capsys.readouterr().err
+    assert rc == 2 and err.count("softenvs: warning:") == 1 and "the fit started" in err, err
 
 
 @pytest.mark.parametrize("env", ENVS)

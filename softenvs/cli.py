@@ -929,7 +929,8 @@ def build_parser() -> argparse.ArgumentParser:
                        epilog="example: softenvs models export my_models/")
     msub = p.add_subparsers(dest="models_cmd", required=True)
     q = msub.add_parser("export", help="write every robot's folder (robot.xml with a 'home' "
-                                       "key, scene.xml, README.md, LICENSE) under DIR")
+                                       "key, scene.xml, README.md, LICENSE) under DIR",
+                        epilog="example: softenvs models export my_models/")
     q.add_argument("dir", help="target directory (created if missing)")
     q.add_argument("--force", action="store_true", help="replace files that exist already")
     q.set_defaults(fn=cmd_models_export)

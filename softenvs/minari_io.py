@@ -347,13 +347,21 @@ def cli_export_minari(a) -> None:
 
 def add_cli(sub) -> None:
     """Register ``export-minari`` on the softenvs CLI's subparsers."""
-    p = sub.add_parser("export-minari", help="write a log as a Minari dataset (offline RL)")
-    p.add_argument("log")
+    import argparse
+
+    p = sub.add_parser("export-minari", help="write a log as a Minari dataset (offline RL)",
+                       description="write a log as a Minari dataset in the env's spaces "
+                                   "(pip install 'softenvs[minari]')",
+                       formatter_class=argparse.RawDescriptionHelpFormatter,
+                       epilog="example:\n  softenvs export-minari log.csv --dataset-id "
+                              "softenvs/mylog-v0")
+    p.add_argument("log", help="canonical log (CSV + JSON sidecar) to export")
     p.add_argument("--env", default=None, help="env id (default: the log's env)")
     p.add_argument("--dataset-id", required=True, help="e.g. softenvs/mylog-v0")
     p.add_argument("--root", default=None, help="datasets directory (default: "
                    "$MINARI_DATASETS_PATH or ~/.minari/datasets)")
-    p.add_argument("--commands-per-episode", type=int, default=COMMANDS_PER_EPISODE)
+    p.add_argument("--commands-per-episode", type=int, default=COMMANDS_PER_EPISODE,
+                   help=f"commands (env steps) per episode (default: {COMMANDS_PER_EPISODE})")
     p.add_argument("--force", action="store_true", help="overwrite existing output files (an "
                    "existing dataset of this id is replaced once the new one is complete)")
     p.set_defaults(fn=cli_export_minari)

@@ -143,7 +143,7 @@ def read_robot_csv(path, want, env_id: str, min_rows: int = 1, period: float | N
             data[i - 2, j] = x
     from .timestamps import check_time
 
-    data[:, 0], ts = check_time(path, data[:, 0], "t_s", period)
+    data[:, 0], ts = check_time(path, data[:, 0], "t_s", period, LogError)
     meta["time_stamps"] = ts.as_dict("t_s")
     meta.setdefault("env", env_id)
     return path, data, meta
@@ -266,7 +266,7 @@ def _check_time(path, header, t, col, period=None):
     """(time, its meta entry): softenvs.timestamps.check_time on column ``col``."""
     from .timestamps import check_time
 
-    t2, ts = check_time(path, t, col, period)
+    t2, ts = check_time(path, t, col, period, LogError)
     return t2, ts.as_dict(col)
 
 

@@ -136,13 +136,15 @@ def check_period(period) -> float | None:
     return x
 
 
-def check_time(path, t, col: str, period: float | None = None) -> tuple[np.ndarray, TimeStamps]:
+def check_time(path, t, col: str, period: float | None = None,
+               error: type[Exception] = ValueError) -> tuple[np.ndarray, TimeStamps]:
     """(time (N,) s, :class:`TimeStamps`) of a log's time column ``t`` named ``col``.
 
-    One-line LogError naming the file, row and column when a stamp is earlier than the one
-    before, or when stamps repeat and no ``period`` is given. With ``period`` (s) the time is
-    ``index * period`` (the caller keeps its own offset, e.g. a raw log's first unix time)."""
-    from .logs import LogError
+    One-line ``error`` (the log readers pass their LogError) naming the file, row and column
+    when a stamp is earlier than the one before, or when stamps repeat and no ``period`` is
+    given. With ``period`` (s) the time is ``index * period`` (the caller keeps its own offset,
+    e.g. a raw log's first unix time)."""
+    LogError = error
 
     t = np.asarray(t, float)
     period = check_period(period)

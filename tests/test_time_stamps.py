@@ -72,7 +72,7 @@ def test_examine_whole_seconds_and_uneven():
     dup = examine(np.r_[0.0, 0.5, 0.5, 1.0, 1.5, 2.0])  # one duplicated row: not a coarse clock
     assert dup.repeats and not dup.coarse and dup.first_repeat_row == 4  # CSV row of index 2
     with pytest.raises(LogError, match="row 4, column 't_s': time does not increase"):
-        check_time("x.csv", [0.0, 1.0, 0.5], "t_s", period=0.5)  # backwards: never allowed
+        check_time("x.csv", [0.0, 1.0, 0.5], "t_s", period=0.5, error=LogError)  # backwards: never
     t2, ts2 = check_time("x.csv", t, "t_s", period=0.5)
     np.testing.assert_array_equal(t2, np.arange(30) * 0.5)
     assert ts2.period_s == 0.5 and ts2.as_dict("t_s")["replaced_by_period"] is True

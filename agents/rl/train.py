@@ -20,6 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..common.base import _one_line  # the loaders' one-line error text
 from .tasks import TASKS, RLTask, goal_stats, make_env, task_for
 
 ALGOS = ("ppo", "sac")
@@ -112,14 +113,6 @@ def train(env_id: str, algo: str = "ppo", total_timesteps: int = 1000, seed: int
     (logdir / f"{name}.json").write_text(json.dumps(prov, indent=2, default=str))
     env.close()
     return model, path
-
-
-def _one_line(exc: BaseException) -> str:
-    lines = [ln.strip() for ln in str(exc).splitlines() if ln.strip()]
-    for ln in lines:  # torch's weights_only refusal: the line that names the blocked global
-        if "GLOBAL" in ln:
-            return ln
-    return lines[0] if lines else type(exc).__name__
 
 
 def serialized_entries(path: str | Path) -> list[str]:

@@ -170,6 +170,22 @@ def noise_floor_mm(log: Log) -> float:
 
 
 @dataclass
+class LogFit:
+    """One log's part of a fit over several logs: its name, its own mounting and noise
+    (``measurement``: base sensor -> robot, m and rad), its held-out split (last 20 % of its
+    commands by default) and its errors (mm)."""
+
+    name: str
+    measurement: Measurement
+    train_rmse_mm: float
+    heldout_rmse_mm: float
+    per_sensor_heldout_rmse_mm: dict
+    sim_pos: np.ndarray  # (N, n_tips, 3) mm, this log's measurement frame
+    train: np.ndarray
+    equilibria: np.ndarray | None = field(default=None, repr=False)
+
+
+@dataclass
 class FitResult:
     env: str
     robot: "pspec.RobotSpec"
@@ -187,6 +203,10 @@ class FitResult:
     cpu_s: float = 0.0  # CPU seconds of the fit (set by diagnose's candidate workers)
     # static equilibrium q of every sample (N, nq) at the optimum: warm starts for other fits
     equilibria: np.ndarray | None = field(default=None, repr=False)
+    # each log's part (one entry per log fitted, in order); with several logs the fields above
+    # are pooled: sim_pos, train and equilibria concatenated over the logs, errors over all
+    # their samples, measurement the first log's
+    logs: list[LogFit] = field(default_factory=list)
 
     def residual(self, log: Log) -> np.ndarray:
         return self.sim_pos - log.positions()
@@ -196,17 +216,35 @@ class FitResult:
 
 
 class Calibrator:
-    """Fit ``effects`` (names) on top of a starting model to a log."""
+    """Fit ``effects`` (names) on top of a starting model to a log, or to several logs of one
+    robot (a list): one set of nominal and effect parameters shared by all, each log with its own
+    closed-form mounting, its own held-out split (the last ``1 - train_fraction`` of its
+    commands) and effect states starting at rest at its first sample; ``names`` label the logs
+    in ``FitResult.logs``."""
 
-    def __init__(self, log: Log, env: str, robot, effects: dict[str, dict] | None = None,
+    def __init__(self, log: "Log | list[Log]", env: str, robot, effects: dict[str, dict] | None = None,
                  start_nominal: dict | None = None, train_fraction: float = 0.8,
                  fixed: dict[str, dict] | None = None, max_nfev: int = 200,
                  freeze_nominal: bool = False, progress=None,
                  free_nominal: tuple[str, ...] | None = None, warm: np.ndarray | None = None,
-                 ftol: float = 1e-7):
-        self.log, self.env, self.robot0 = log, env, robot
-        self.meas = log.positions()
-        self.train = split_mask(log, train_fraction)
+                 ftol: float = 1e-7, names: list[str] | None = None):
+        self.logs = list(log) if isinstance(log, (list, tuple)) else [log]
+        if not self.logs:
+            raise ValueError("no log to fit")
+        self.names = list(names) if names is not None else [f"log {i + 1}"
+                                                             for i in range(len(self.logs))]
+        if len(self.names) != len(self.logs):
+            raise ValueError(f"{len(self.names)} names for {len(self.logs)} logs")
+        for name, lg in zip(self.names[1:], self.logs[1:]):
+            if lg.u.shape[1] != self.logs[0].u.shape[1] or lg.roles != self.logs[0].roles:
+                raise ValueError(f"{name}: {lg.u.shape[1]} command columns and sensors "
+                                 f"{', '.join(lg.roles)}; {self.names[0]} has "
+                                 f"{self.logs[0].u.shape[1]} and {', '.join(self.logs[0].roles)}"
+                                 " (several logs must come from one robot)")
+        self.log, self.env, self.robot0 = self.logs[0], env, robot
+        self.meass = [lg.positions() for lg in self.logs]
+        self.trains = [split_mask(lg, train_fraction) for lg in self.logs]
+        self.meas, self.train = self.meass[0], self.trains[0]
         self.effects_start = {n: dict(p) for n, p in (effects or {}).items()}
         self._robot_configuration(env)
         self.fixed = fixed or {}
@@ -221,8 +259,12 @@ class Calibrator:
         self.free_nominal = free_nominal
         self.n_evals = 0
         # per-sample equilibria (N, nq) each replay starts its solves from: a previous fit's
-        # (FitResult.equilibria), then always the last replay's (same solution, fewer steps)
-        self._warm = warm
+        # (FitResult.equilibria, concatenated over the logs), then always the last replay's
+        # (same solution, fewer steps); one entry per log
+        self._warm = [None] * len(self.logs)
+        ns = np.cumsum([len(lg) for lg in self.logs])
+        if warm is not None and len(warm) == ns[-1]:
+            self._warm = np.split(warm, ns[:-1])
         for n in self.effects_start:
             if n not in REGISTRY:
                 raise ValueError(f"unknown effect {n!r}; known: {sorted(REGISTRY)}")
@@ -286,23 +328,31 @@ class Calibrator:
         effects = [REGISTRY[n](robot, **v) for n, v in evals.items()]
         return robot, effects, nominal
 
-    def simulate(self, x, grid_choice):
+    def simulate(self, x, grid_choice) -> list:
+        """Each log's simulated tip positions (N, n_tips, 3) mm, robot frame; one evaluation."""
         robot, effects, _ = self.build(x, grid_choice)
         self.n_evals += 1
         if self.progress:
             self.progress(self.n_evals, self.max_nfev, "model evaluations")
-        pos, self._warm = replay_static(Simulator(robot, effects), self.log.t, self.log.u,
-                                        self._warm, FIT_TOL)
-        return pos
+        out = []
+        for i, lg in enumerate(self.logs):  # replay_static resets the effect states per log
+            pos, self._warm[i] = replay_static(Simulator(robot, effects), lg.t, lg.u,
+                                               self._warm[i], FIT_TOL)
+            out.append(pos)
+        return out
 
     def _residual(self, x, grid_choice):
         try:
-            s = self.simulate(x, grid_choice)
+            ss = self.simulate(x, grid_choice)
         except (RuntimeError, ValueError):
-            return np.full(int(self.train.sum()) * self.meas.shape[1] * 3, 1e3)
-        st, mt = s[self.train].reshape(-1, 3), self.meas[self.train].reshape(-1, 3)
-        R, t = kabsch(st, mt)
-        return ((st @ R.T + t) - mt).ravel()
+            return np.full(sum(int(tr.sum()) * m.shape[1] * 3
+                               for tr, m in zip(self.trains, self.meass)), 1e3)
+        parts = []
+        for s, meas, train in zip(ss, self.meass, self.trains):  # each log's own mounting
+            st, mt = s[train].reshape(-1, 3), meas[train].reshape(-1, 3)
+            R, t = kabsch(st, mt)
+            parts.append(((st @ R.T + t) - mt).ravel())
+        return parts[0] if len(parts) == 1 else np.concatenate(parts)
 
     def x0(self):
         lay = self._layout()
@@ -357,23 +407,41 @@ class Calibrator:
     def _result(self, res, grid_choice, lay, lo, hi) -> FitResult:
         from .sysid_intervals import calculate_intervals
 
-        x = res.x
-        robot, effects, nominal = self.build(x, grid_choice)
-        s, q_eq = replay_static(Simulator(robot, effects), self.log.t, self.log.u, self._warm,
-                                FIT_TOL)
-        st, mt = s[self.train].reshape(-1, 3), self.meas[self.train].reshape(-1, 3)
-        R, t = kabsch(st, mt)
-        sim_pos = s @ R.T + t
-        err = sim_pos - self.meas
-        floor = noise_floor_mm(self.log)  # 3D RMS from sample-to-sample jitter late in holds
-        noise = floor / np.sqrt(3) if np.isfinite(floor) else rmse(err[self.train]) / np.sqrt(3)
-        measurement = Measurement(t * 1e-3, _rotvec(R), float(noise) * 1e-3)
-        held = ~self.train
-        per = {}
         from .replay import ROLES
 
-        for i, role in enumerate(ROLES[s.shape[1]]):
-            per[role] = rmse(err[held][:, i]) if held.any() else float("nan")
+        x = res.x
+        robot, effects, nominal = self.build(x, grid_choice)
+        parts, mounts_mm = [], []
+        for i, (lg, meas, train) in enumerate(zip(self.logs, self.meass, self.trains)):
+            s, q_eq = replay_static(Simulator(robot, effects), lg.t, lg.u, self._warm[i],
+                                    FIT_TOL)
+            st, mt = s[train].reshape(-1, 3), meas[train].reshape(-1, 3)
+            R, t = kabsch(st, mt)
+            mounts_mm.append(t)
+            sim_pos = s @ R.T + t
+            err = sim_pos - meas
+            floor = noise_floor_mm(lg)  # 3D RMS from sample-to-sample jitter late in holds
+            noise = floor / np.sqrt(3) if np.isfinite(floor) else rmse(err[train]) / np.sqrt(3)
+            held = ~train
+            per = {role: rmse(err[held][:, k]) if held.any() else float("nan")
+                   for k, role in enumerate(ROLES[s.shape[1]])}
+            parts.append(LogFit(self.names[i], Measurement(t * 1e-3, _rotvec(R),
+                                                           float(noise) * 1e-3),
+                                rmse(err[train]), rmse(err[held]) if held.any() else float("nan"),
+                                per, sim_pos, train, q_eq))
+        if len(parts) == 1:
+            sim_pos, train, q_eq = parts[0].sim_pos, parts[0].train, parts[0].equilibria
+            per = parts[0].per_sensor_heldout_rmse_mm
+        else:  # pooled over the logs: every sample of every log weighs the same
+            sim_pos = np.concatenate([p.sim_pos for p in parts])
+            train = np.concatenate([p.train for p in parts])
+            q_eq = np.concatenate([p.equilibria for p in parts])
+            err_all = sim_pos - np.concatenate(self.meass)
+            per = {role: rmse(err_all[~train][:, k]) if (~train).any() else float("nan")
+                   for k, role in enumerate(ROLES[sim_pos.shape[1]])}
+        err = sim_pos - np.concatenate(self.meass)
+        held = ~train
+        measurement = parts[0].measurement
         try:
             _, ci = calculate_intervals([res.fun], res.jac)
         except Exception:  # singular information: every interval unknown
@@ -395,15 +463,20 @@ class Calibrator:
             params[f"{owner}.{pn}"] = {"value": float(v), "unit": next(
                 p.unit for p in REGISTRY[owner].params if p.name == pn), "ci95": None,
                 "identified": True, "grid": GRIDS[(owner, pn)]}
-        for i, r in enumerate(["x", "y", "z"]):
-            params[f"mount_translation_{r}"] = {"value": float(t[i]), "unit": "mm", "ci95": None,
-                                                "identified": True}
+        for k, tk in enumerate(mounts_mm):  # each log's mounting (one log: no suffix, as before)
+            for i, r in enumerate(["x", "y", "z"]):
+                key = f"mount_translation_{r}" + ("" if len(parts) == 1 else f"[{k}]")
+                params[key] = {"value": float(tk[i]), "unit": "mm", "ci95": None,
+                               "identified": True}
         return FitResult(self.env, robot, measurement, effects, nominal,
-                         rmse(err[self.train]), rmse(err[held]) if held.any() else float("nan"),
-                         per, params, sim_pos, self.train, self.n_evals, flags, equilibria=q_eq)
+                         rmse(err[train]), rmse(err[held]) if held.any() else float("nan"),
+                         per, params, sim_pos, train, self.n_evals, flags, equilibria=q_eq,
+                         logs=parts)
 
 
-def fit_model(log: Log, env: str, robot, effects: dict[str, dict] | None = None, **kw) -> FitResult:
+def fit_model(log: "Log | list[Log]", env: str, robot, effects: dict[str, dict] | None = None,
+              **kw) -> FitResult:
+    """Calibrator(log or [logs], ...).fit(): shared parameters, each log its own mounting."""
     return Calibrator(log, env, robot, effects, **kw).fit()
 
 
@@ -413,4 +486,4 @@ def start_from(result: FitResult) -> dict:
             "effects": {e.name: e.to_dict() for e in result.effects}}
 
 
-__all__ = ["Calibrator", "FitResult", "fit_model", "split_mask", "rmse", "noise_floor_mm", "kabsch", "start_from"]
+__all__ = ["Calibrator", "FitResult", "LogFit", "fit_model", "split_mask", "rmse", "noise_floor_mm", "kabsch", "start_from"]

@@ -13,7 +13,7 @@ full-batch L-BFGS step (``lbfgs_iter`` inner iterations, strong-Wolfe line searc
 closest deterministic second-order analogue in torch. Inputs and targets are standardised
 with training-set statistics.
 
-Data: ``fit(log)`` takes a ``PaulLog`` (softenvs.robots.paul_segment.synth) and uses its
+Data: ``fit(log)`` takes a ``PaulLog`` (softenvs.robots.paul_segment.logfile) and uses its
 inflation rows (the rows that follow a full deflation, u >= 0): the command is the inflation
 time from empty, the row's tip/voltages are what it produced. ``fit(X, y)`` takes arrays.
 """

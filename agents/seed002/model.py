@@ -6,7 +6,7 @@ Positions are the platform midpoint in frame {B} (origin A1, X along A1A2, Y up)
 the commanded ones, eq. (8) of the PWM commands; M is the gravity sensor's load reading.
 ``use_load=False`` drops the load feature (the model of the paper's dataset study, Sec. III-C).
 
-``fit(log)`` takes a ``ScissorLog`` (softenvs.robots.scissor_dtpm.synth) or a list of them, or
+``fit(log)`` takes a ``ScissorLog`` (softenvs.robots.scissor_dtpm.logfile) or a list of them, or
 arrays ``fit(X (n, d), y (n, 2))`` with d = 3 (2 without the load) in the units above. Inputs and
 targets are standardised with the training statistics; Adam on the MSE (paper: lr 0.01), all
 epochs, no validation split (the paper's 100-sample training set has none).

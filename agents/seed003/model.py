@@ -44,7 +44,7 @@ def log_arrays(log, robot: tspec.RobotSpec | None = None) -> tuple[np.ndarray, n
     """(V (T, 12) V, Q (T, 9) mm, sample period s) of a TrunkLog: q by Algorithm 1 from the
     logged (noisy) tip positions and orientations, as the seed extracts it from motion capture."""
     if not isinstance(log, Log) or not hasattr(log, "voltage"):
-        raise ValueError("expected a TrunkLog (softenvs.robots.trunk_arm.synth)")
+        raise ValueError("expected a TrunkLog (softenvs.robots.trunk_arm.logfile)")
     robot = robot or tspec.RobotSpec()
     roles = list(log.roles)
     T = np.zeros((len(log.t), len(roles), 4, 4))

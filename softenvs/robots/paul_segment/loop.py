@@ -37,7 +37,7 @@ from . import effects as _effects  # noqa: F401  (registers the "paul" effects)
 from . import spec as pspec
 from .logfile import load_paul_log
 from .sim import PaulSimulator
-from .synth import ENV_ID, PaulLog
+from .logfile import ENV_ID, PaulLog
 from .synth import synth as _synth
 
 _R = pspec.RobotSpec()

@@ -19,47 +19,10 @@ valve command needs up to 1 s of air flow before the body settles.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-from pathlib import Path
-
 import numpy as np
 
-from ...logs import FORMAT, Log
 from .env import PaulSegmentEnv
-
-ENV_ID = "PaulSegment-v0"
-UNITS = {"t_s": "s", "u": "ms (signed valve time: > 0 inlet, < 0 exhaust)",
-         "positions": "mm", "v": "V"}
-
-
-@dataclass
-class PaulLog(Log):
-    """A softenvs.logs.Log whose commands are valve times (ms), plus the cord voltages.
-
-    t (N,) s; u (N, 3) ms; pos {"tip": (N, 3) mm, base frame}; volts (N, 3) V; meta; load
-    (N,) extra non-actuated segments hung below the segment on each row (count, the seed's load
-    tests), or None where the log does not record it.
-    """
-
-    volts: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
-    load: np.ndarray | None = None
-
-    def save(self, path) -> Path:
-        """CSV ``t_s, u1..u3 (ms), tip_{x,y,z}_mm, v1_V..v3_V[, load_segments]`` and a JSON
-        sidecar (``load_segments`` only where the log records the load); both atomically, the
-        CSV at exactly ``path``."""
-        from ...logs import write_log
-
-        header = (["t_s", "u1", "u2", "u3"] + [f"tip_{a}_mm" for a in "xyz"]
-                  + ["v1_V", "v2_V", "v3_V"])
-        cols = [self.t, self.u, self.pos["tip"], self.volts]
-        if self.load is not None:
-            header.append("load_segments")
-            cols.append(self.load)
-        rows = np.column_stack(cols)
-        meta = {"format": FORMAT, "units": UNITS, "roles": self.roles,
-                **{k: v for k, v in self.meta.items() if k not in ("roles", "units")}}
-        return write_log(path, header, rows, meta)
+from .logfile import ENV_ID, PaulLog, UNITS
 
 
 def synth(n_commands: int, seed: int, effects=None, hold_s: float = 2.5,

@@ -1,4 +1,4 @@
-"""Reading scissor-DTPM logs written by ``synth.ScissorLog.save``.
+"""Reading scissor-DTPM logs written by ``ScissorLog.save`` (below).
 
 CSV columns ``t_s`` (s), ``u1, u2`` (servo PWM, us), ``platform_{x,y,z}_mm`` (motion capture,
 mm, frame {B}: origin A1, X along A1A2, Y up; z is 0 for the planar rig), then the scalar
@@ -10,9 +10,37 @@ ValueErrors naming the file, and the row and column where there is one.
 
 from __future__ import annotations
 
-from ...logs import check_command_range, read_robot_csv
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from ...logs import Log, check_command_range, read_robot_csv
 from . import kinematics as K
-from .synth import ENV_ID, ScissorLog
+
+ENV_ID = "ScissorDTPM-v0"
+
+
+@dataclass
+class ScissorLog(Log):
+    """A Log whose commands are PWM (us), with the scalar channels of the rig."""
+
+    channels: dict[str, np.ndarray] = field(default_factory=dict)
+
+    def save(self, path) -> Path:
+        """CSV: t_s, u1, u2 (us), platform_{x,y,z}_mm, then the channels; JSON sidecar (both
+        atomically, the CSV at exactly ``path``)."""
+        return super().save(path)
+
+    def _table(self):
+        header, rows = super()._table()
+        names = list(self.channels)
+        return header + names, np.column_stack([rows] + [self.channels[n] for n in names])
+
+    def _sidecar(self) -> dict:
+        return {**super()._sidecar(), "units": dict(self.meta.get("units", {})),
+                "channels": list(self.channels)}
+
 
 CHANNELS = ("load_g", "theta1_enc_deg", "theta2_enc_deg")
 HEADER = (["t_s", "u1", "u2"] + [f"platform_{a}_mm" for a in "xyz"] + list(CHANNELS))

@@ -54,7 +54,8 @@ from . import kinematics as K
 from . import spec as dspec
 from .logfile import load_scissor_log
 from .sim import Measurement, ScissorSim
-from .synth import ENV_ID, LOADS_KG, ScissorLog
+from .logfile import ENV_ID, ScissorLog
+from .synth import LOADS_KG
 from .synth import synth as _synth
 
 ENC_STEP_DEG = 360.0 / 4096  # one count of the 12-bit encoder (deg)

@@ -25,42 +25,17 @@ and ``channels``: ``load_g`` (gravity sensor, g), ``theta1_enc_deg``, ``theta2_e
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-from pathlib import Path
-
 import numpy as np
 
 from ...envs.base import parse_effects
-from ...logs import Log
 from . import effects as _effects  # noqa: F401
 from . import kinematics as K
 from . import spec as dspec
+from .logfile import ENV_ID, ScissorLog
 from .sim import ScissorSim
 
 LOADS_KG = (0.0, 0.05, 0.10, 0.15, 0.20, 0.30)
 APPROACH_PWM = 50.0  # us (5 deg): bidirectional approach distance, larger than any play
-ENV_ID = "ScissorDTPM-v0"
-
-
-@dataclass
-class ScissorLog(Log):
-    """A Log whose commands are PWM (us), with the scalar channels of the rig."""
-
-    channels: dict[str, np.ndarray] = field(default_factory=dict)
-
-    def save(self, path) -> Path:
-        """CSV: t_s, u1, u2 (us), platform_{x,y,z}_mm, then the channels; JSON sidecar (both
-        atomically, the CSV at exactly ``path``)."""
-        return super().save(path)
-
-    def _table(self):
-        header, rows = super()._table()
-        names = list(self.channels)
-        return header + names, np.column_stack([rows] + [self.channels[n] for n in names])
-
-    def _sidecar(self) -> dict:
-        return {**super()._sidecar(), "units": dict(self.meta.get("units", {})),
-                "channels": list(self.channels)}
 
 
 def _commands(n: int, rng: np.random.Generator, sampling: str) -> np.ndarray:

@@ -40,7 +40,7 @@ from . import spec as tspec
 from .logfile import load_trunk_log
 from .sensors import SensorSpec, divider_voltage
 from .sim import TrunkSimulator
-from .synth import ENV_ID, TrunkLog
+from .logfile import ENV_ID, TrunkLog
 from .synth import synth as _synth
 
 SENSOR_EFFECTS = ("sensor_nonlinearity",)  # read-out only: no hook touches the mechanics

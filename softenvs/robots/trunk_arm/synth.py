@@ -21,42 +21,14 @@ hold, the first sample at the command instant (no delay: it already sees the com
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-from pathlib import Path
-
 import numpy as np
 
-from ...logs import Log
 from . import spec as tspec
 from .configuration import configuration_from_poses
+from .logfile import ENV_ID, TrunkLog
 from .sim import TrunkSimulator
 
 MOTIFS = ("sweep", "step", "random", "swing", "extension")
-ENV_ID = "TrunkArm-v0"
-
-
-@dataclass
-class TrunkLog(Log):
-    """``softenvs.logs.Log`` plus the trunk's channels. u: kPa; pos: role -> (N, 3) mm in {S_0};
-    quat: role -> (N, 4) orientation (w, x, y, z) of each frame; voltage: (N, 12) V of strips
-    1-12. ``save`` writes the canonical CSV with ``<role>_q{w,x,y,z}`` and ``v1..v12`` columns."""
-
-    quat: dict = field(default_factory=dict)
-    voltage: np.ndarray = field(default_factory=lambda: np.zeros((0, 12)))
-
-    def save(self, path) -> Path:
-        """CSV at exactly ``path``, JSON sidecar beside it, both atomically."""
-        from ...logs import write_log
-
-        header = ["t_s"] + [f"u{i + 1}" for i in range(self.u.shape[1])]
-        cols = [self.t, self.u]
-        for r in self.roles:
-            header += [f"{r}_{a}_mm" for a in "xyz"] + [f"{r}_q{a}" for a in "wxyz"]
-            cols += [self.pos[r], self.quat[r]]
-        header += [f"v{i + 1}" for i in range(self.voltage.shape[1])]
-        rows = np.column_stack(cols + [self.voltage])
-        return write_log(path, header, rows,
-                         {"format": "softenvs-log/1", "roles": self.roles, **self.meta})
 
 
 def motif_commands(motif: str, rng: np.random.Generator, n_segments: int = 3,

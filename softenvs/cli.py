@@ -34,7 +34,9 @@ def _preflight(a) -> None:
     from .outputs import OutputError, check_new_dir, log_inputs, log_outputs, plan_outputs
 
     cmd = a.cmd
-    ins = log_inputs(getattr(a, "log", None)) + [getattr(a, "model", None)]
+    logs = getattr(a, "log", None)  # calibrate: a list of logs
+    ins = [f for p in (logs if isinstance(logs, list) else [logs]) for f in log_inputs(p)] + [
+        getattr(a, "model", None)]
     new_dirs = ()
     try:
         if cmd == "synth":
@@ -285,7 +287,7 @@ def _check_shape(log, sim, name):
 
 def cmd_compare(a):
     from . import report as rp
-    from .fit import kabsch, rmse
+    from .fit import kabsch, rmse, split_mask
     from .replay import replay
 
     sim = _sim_from(a)
@@ -293,13 +295,28 @@ def cmd_compare(a):
     _check_shape(log, sim, a.log)
     pos = _run_with_spinner("replaying", replay, sim, log.t, log.u)
     meas = log.positions()
+    how, mount, tf = ("nominal", None, 0.8) if a.model is None else _compare_mounting(a, log)
+    train = split_mask(log, tf)
     if a.model is None:  # an unfitted model: align the frames rigidly (the mounting transform)
         R, t = kabsch(pos.reshape(-1, 3), meas.reshape(-1, 3))
         pos = pos @ R.T + t
+    elif how == "refit":  # a log it was not fitted on: its own mounting, on its training part
+        R, t = kabsch(pos[train].reshape(-1, 3), meas[train].reshape(-1, 3))
+        pos = pos @ R.T + t
+        print(f"mounting refitted for this log; all other parameters from {a.model}")
+    elif how == "log":  # one of the model's logs: the mounting fitted for it
+        m0 = sim.measurement
+        pos = ((pos - 1e3 * m0.translation_m) @ m0.rotation()) @ mount.rotation().T \
+            + 1e3 * mount.translation_m
     err = pos - meas
     since = log.samples_since_change()
     settled = since >= min(3, int(since.max()))
     res = {"env": a.env, "log": str(a.log), "rmse_mm": rmse(err),
+           "heldout_rmse_mm": rmse(err[~train]) if (~train).any() else float("nan"),
+           "train_fraction": tf, "mounting": {"nominal": "fitted to the whole log",
+                                              "refit": "refitted for this log",
+                                              "log": "fitted with this log (model file)",
+                                              "model": "model file"}[how],
            "per_sensor": {r: {"all_rmse_mm": rmse(err[:, i]),
                               "settled_rmse_mm": rmse(err[settled, i]),
                               "transient_rmse_mm": rmse(err[~settled, i])}
@@ -307,6 +324,9 @@ def cmd_compare(a):
     for r, v in res["per_sensor"].items():
         print(f"{r:14s} all {v['all_rmse_mm']:.3f} mm  settled {v['settled_rmse_mm']:.3f} mm  "
               f"transient {v['transient_rmse_mm']:.3f} mm")
+    if how == "refit":
+        print(f"held-out RMSE (last {1 - tf:.0%} of the commands) {res['heldout_rmse_mm']:.3f} mm;"
+              f" all {res['rmse_mm']:.3f} mm")
     if a.json:
         _write_text(a.json, json.dumps(res, indent=2))
     if a.report:
@@ -341,8 +361,12 @@ def calibrate(log, env, robot, effects: dict, start_nominal, train_fraction, aut
 def cmd_calibrate(a):
     from .modelfile import save_model
 
+    if len(a.log) > 1 and (a.effects or "none") == "auto":
+        raise UsageError("--effects auto takes one log (the diagnosis ranks effects on one log); "
+                         "name the effects (e1,e2 or +e1) to fit several logs")
     robot, eff_model, _ = _robot_and_model(a.env, a.model)
-    log = _checked_log(a, robot, fits=True)
+    logs = _checked_logs(a, robot)
+    log = logs[0] if len(logs) == 1 else logs
     spec = a.effects or "none"
     auto = spec == "auto"
     if spec == "none":
@@ -358,17 +382,103 @@ def cmd_calibrate(a):
     fit, rounds = _run_with_bar("calibrating", calibrate, log, a.env, robot, effects,
                                 None, a.train_fraction, auto)
     out = save_model(a.out, a.env, fit.robot, fit.measurement, fit.effects,
-                     {"log": str(a.log), "heldout_rmse_mm": fit.heldout_rmse_mm,
+                     {**_logs_provenance(a, logs, fit), "heldout_rmse_mm": fit.heldout_rmse_mm,
                       "nominal": fit.nominal, "rounds": rounds})
     doc = _fit_json(a.env, fit, out)
+    doc["logs"] = _logs_json(a, logs, fit)
     print(f"effects: {', '.join(doc['effects']) or 'none'}; held-out RMSE "
           f"{fit.heldout_rmse_mm:.3f} mm (" + ", ".join(
               f"{k} {v:.3f}" for k, v in fit.per_sensor_heldout_rmse_mm.items()) + ")")
+    if len(logs) > 1:  # the pooled error above; each log's beside it
+        print(f"held-out RMSE of each of the {len(logs)} logs (one robot, each its own mounting):")
+        for r in doc["logs"]:
+            m = r["mounting"]
+            print(f"  {r['path']}: {r['heldout_rmse_mm']:.3f} mm (" + ", ".join(
+                f"{k} {v:.3f}" for k, v in r["per_sensor_heldout_rmse_mm"].items())
+                + "); mounting [" + ", ".join(f"{1e3 * v:.2f}" for v in m["translation_m"])
+                + f"] mm, rotation {np.linalg.norm(m['rotvec_rad']):.4f} rad")
     for f in fit.flags:
         print(f"not identified: {f}")
     if a.json:
         _write_text(a.json, json.dumps(doc, indent=2))
     print(f"wrote {out}")
+
+
+def log_digest(log) -> str:
+    """A log's identity for model files: SHA-256 (first 16 hex digits) of its commands and
+    measured positions as loaded (not the file's bytes nor its time stamps: the same log read
+    from a moved file or with --period is the same log)."""
+    import hashlib
+
+    h = hashlib.sha256(np.ascontiguousarray(log.u, float).tobytes())
+    h.update(np.ascontiguousarray(log.positions(), float).tobytes())
+    return h.hexdigest()[:16]
+
+
+def _checked_logs(a, robot) -> list:
+    """calibrate's logs (``a.log``: a list of paths), each loaded and checked as ``_checked_log``
+    checks one log; the same log given twice is refused (one line)."""
+    logs, seen = [], {}
+    for path in a.log:
+        log = _checked_log(argparse.Namespace(**{**vars(a), "log": path}), robot, fits=True)
+        key = log_digest(log)
+        if key in seen:
+            raise UsageError(f"{path}: the same log as {seen[key]} (given twice)")
+        seen[key] = path
+        logs.append(log)
+    return logs
+
+
+def _logs_json(a, logs, fit) -> list:
+    """Each fitted log: path, digest, held-out RMSE (mm) and its mounting (base sensor ->
+    robot: translation m, rotation vector rad) for --json and the model file's provenance."""
+    return [{"path": str(path), "digest": log_digest(log), "heldout_rmse_mm": part.heldout_rmse_mm,
+             "train_rmse_mm": part.train_rmse_mm,
+             "per_sensor_heldout_rmse_mm": part.per_sensor_heldout_rmse_mm,
+             "mounting": {k: v for k, v in part.measurement.to_dict().items()
+                          if k != "noise_m"}}
+            for path, log, part in zip(a.log, logs, fit.logs)]
+
+
+def _logs_provenance(a, logs, fit) -> dict:
+    """The model file's record of the logs it was fitted on (``log``: the path, one log only;
+    ``logs``: each one's path, digest, held-out RMSE and mounting; ``train_fraction``)."""
+    out = {"log": str(a.log[0])} if len(logs) == 1 else {}
+    return {**out, "logs": _logs_json(a, logs, fit), "train_fraction": float(a.train_fraction)}
+
+
+def _compare_mounting(a, log):
+    """How compare --model places this log's measurements: ("model", None) the model file's
+    mounting (the log it was fitted on, or a file that records no logs); ("log", Measurement) the
+    mounting fitted for this log in a several-log fit; ("refit", None) a log the model was not
+    fitted on: its mounting refitted in closed form. Also the train fraction (provenance, else
+    0.8)."""
+    from .modelfile import MEASUREMENT_FIELDS, load_model
+    from .sim.simulator import Measurement
+    from .validate import check_vector
+
+    prov = load_model(a.model).get("provenance") or {}
+    tf = float(prov.get("train_fraction", 0.8))
+    entries = prov.get("logs")
+    if isinstance(entries, list):
+        key = log_digest(log)
+        for i, e in enumerate(entries):
+            if isinstance(e, dict) and e.get("digest") == key:
+                if len(entries) == 1:
+                    return "model", None, tf
+                m = e.get("mounting")
+                if not isinstance(m, dict):
+                    raise ValueError(f"{a.model}: provenance.logs[{i}].mounting must be a mapping")
+                for k in ("translation_m", "rotvec_rad"):
+                    n, lo, hi, unit = MEASUREMENT_FIELDS[k]
+                    check_vector(str(a.model), f"provenance.logs[{i}].mounting.{k}", m.get(k),
+                                 n, lo, hi, unit)
+                return "log", Measurement.from_dict(m), tf
+        return "refit", None, tf
+    if "log" in prov:  # a one-log file without digests: the same path is the same log
+        same = Path(str(prov["log"])).resolve() == Path(a.log).resolve()
+        return ("model" if same else "refit"), None, tf
+    return "model", None, tf
 
 
 def next_step(doc: dict, log_path, env: str, model=None) -> str:
@@ -645,6 +755,10 @@ def generic_calibrate(a, ad):
     from .loop import generic
     from .loop import model as lm
 
+    if len(a.log) > 1:
+        raise UsageError(f"{a.env}: calibrate fits one log for this robot (the channel loop has "
+                         "no joint fit of several logs; the pneumatic envs have)")
+    a.log = a.log[0]
     log = _generic_checked_log(a, ad, fits=True)
     start, eff_model, _ = _generic_model(a, ad)
     start = start if a.model is not None else None
@@ -800,8 +914,13 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--version", action="version", version=f"softenvs {__version__}")
     sub = ap.add_subparsers(dest="cmd", required=True)
 
-    def common(p, log=True):
-        if log:
+    def common(p, log=True, several=False):
+        if several:
+            p.add_argument("log", nargs="+", help="measured logs of one robot: canonical CSV "
+                           "(+ JSON sidecar) or raw EM-tracker logs of the flagship; several: "
+                           "one robot fitted to all, each log with its own mounting and held-out "
+                           "part")
+        elif log:
             p.add_argument("log", help="measured log: canonical CSV (+ JSON sidecar) or a raw "
                                        "EM-tracker log of the flagship")
         p.add_argument("--env", default=None,
@@ -877,7 +996,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = cmd("calibrate", "fit the nominal model (and effects) on the first commands, report the "
             "error on the held-out rest, and write a model file for gym.make(ID, model=FILE)",
             "softenvs calibrate log.csv --effects +creep --out model.yaml")
-    common(p)
+    common(p, several=True)
     p.add_argument("--effects", default="none",
                    help="auto: add effects while the diagnosis finds one that helps; none: the "
                         "nominal model; e1,e2: exactly these; +e1: --model's effects plus e1")
@@ -993,7 +1112,7 @@ def resolve_env(a) -> None:
     if not hasattr(a, "env") or a.cmd == "list" or a.env is not None:
         return
     if getattr(a, "log", None):
-        a.env = _env_from_sidecar(a.log)
+        a.env = _env_from_sidecar(a.log[0] if isinstance(a.log, list) else a.log)
     if a.env is None:
         a.env = "SoftPneumatic2Seg-v0"
 

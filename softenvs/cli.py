@@ -747,6 +747,23 @@ def _generic_checked_log(a, ad, fits: bool):
     return log
 
 
+def _generic_checked_logs(a, ad) -> list:
+    """calibrate's logs (``a.log``: a list of paths), each loaded and checked as
+    ``_generic_checked_log`` checks one; the same log given twice is refused (one line)."""
+    import hashlib
+
+    logs, seen = [], {}
+    for path in a.log:
+        log = _generic_checked_log(argparse.Namespace(**{**vars(a), "log": path}), ad, fits=True)
+        h = hashlib.sha256(np.ascontiguousarray(log.u, float).tobytes())
+        h.update(np.ascontiguousarray(ad.measured(log), float).tobytes())
+        if h.hexdigest() in seen:
+            raise UsageError(f"{path}: the same log as {seen[h.hexdigest()]} (given twice)")
+        seen[h.hexdigest()] = path
+        logs.append(log)
+    return logs
+
+
 def _generic_effects(ad, eff: dict):
     return [ad.make_effect(n, v) for n, v in eff.items()]
 
@@ -755,11 +772,11 @@ def generic_calibrate(a, ad):
     from .loop import generic
     from .loop import model as lm
 
-    if len(a.log) > 1:
-        raise UsageError(f"{a.env}: calibrate fits one log for this robot (the channel loop has "
-                         "no joint fit of several logs; the pneumatic envs have)")
-    a.log = a.log[0]
-    log = _generic_checked_log(a, ad, fits=True)
+    if len(a.log) > 1 and (a.effects or "none") == "auto":
+        raise UsageError("--effects auto takes one log (the diagnosis ranks effects on one log); "
+                         "name the effects (e1,e2 or +e1) to fit several logs")
+    logs = _generic_checked_logs(a, ad)
+    log = logs[0] if len(logs) == 1 else logs
     start, eff_model, _ = _generic_model(a, ad)
     start = start if a.model is not None else None
     spec = a.effects or "none"
@@ -793,14 +810,22 @@ def generic_calibrate(a, ad):
                        for n in ([] if spec == "none" else _generic_names(ad, spec))}
         fit = _run_with_spinner("calibrating", generic.calibrate, log, ad, effects,
                                 a.train_fraction, start)
-    out = lm.save_fit(a.out, fit, a.log, a.train_fraction, rounds)
+    out = lm.save_fit(a.out, fit, a.log[0] if len(logs) == 1 else a.log, a.train_fraction,
+                      rounds)
     doc = {"env": a.env, "effects": [e.name for e in fit.effects],
            "heldout_rmse_mm": fit.heldout_rmse_mm, "per_sensor_heldout_rmse": fit.heldout_rmse,
            "heldout_score": fit.heldout_score, "params": fit.params, "unidentified": fit.flags,
-           "model_file": str(out)}
+           "model_file": str(out),
+           "logs": [{"path": str(p), **r} for p, r in zip(a.log, fit.logs)]}
     print(f"effects: {', '.join(doc['effects']) or 'none'}; held-out " + ", ".join(
         f"{k} {v:.4g}" for k, v in fit.heldout_rmse.items())
         + f"; score {fit.heldout_score:.3f} (noise units)")
+    if len(logs) > 1:  # the pooled error above; each log's beside it
+        print(f"held-out error of each of the {len(logs)} logs (one robot):")
+        for r in doc["logs"]:
+            print(f"  {r['path']}: " + ", ".join(f"{k} {v:.4g}" for k, v in
+                                                 r["heldout_rmse"].items())
+                  + f"; score {r['heldout_score']:.3f}")
     for f in fit.flags:
         print(f"not identified: {f}")
     if a.json:

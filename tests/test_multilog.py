@@ -132,13 +132,34 @@ def test_bad_second_log_exits_2_with_one_line_and_writes_nothing(logs, tmp_path,
     assert not out.exists()
 
 
-def test_channel_loop_robot_refuses_several_logs_in_one_line(tmp_path, capsys):
+def test_channel_loop_robot_fits_several_logs_jointly(tmp_path, capsys):
+    """PaulSegment (no mounting): one set of parameters fitted to two logs, each log's held-out
+    score beside the pooled one, which is their sample-weighted combination."""
     for i in (1, 2):
-        assert main(["synth", "--env", "PaulSegment-v0", "--commands", "5", "--seed", str(i),
+        assert main(["synth", "--env", "PaulSegment-v0", "--commands", "20", "--seed", str(i),
                      "--out", str(tmp_path / f"p{i}.csv")]) == 0
+    paths = [str(tmp_path / "p1.csv"), str(tmp_path / "p2.csv")]
+    js = tmp_path / "m.json"
+    assert main(["calibrate", *paths, "--env", "PaulSegment-v0", "--out",
+                 str(tmp_path / "m.yaml"), "--json", str(js)]) == 0
+    doc = json.loads(js.read_text())
+    assert [r["path"] for r in doc["logs"]] == paths
+    for r in doc["logs"]:  # synthetic logs of the nominal robot: within the noise
+        assert r["heldout_score"] < 1.5, r
+    from softenvs.loop import adapter_for
+    from softenvs.loop.generic import split_mask
+
+    ad = adapter_for("PaulSegment-v0")
+    n = [int((~split_mask(ad.load_log(p), ad)).sum()) for p in paths]
+    pooled = np.sqrt(sum(k * r["heldout_rmse"]["tip_mm"] ** 2 for k, r in zip(n, doc["logs"]))
+                     / sum(n))
+    assert doc["per_sensor_heldout_rmse"]["tip_mm"] == pytest.approx(pooled, rel=1e-9)
+    import yaml
+
+    prov = yaml.safe_load((tmp_path / "m.yaml").read_text())["provenance"]
+    assert [e["path"] for e in prov["logs"]] == paths
     capsys.readouterr()
-    rc = main(["calibrate", str(tmp_path / "p1.csv"), str(tmp_path / "p2.csv"),
-               "--env", "PaulSegment-v0", "--out", str(tmp_path / "m.yaml")])
-    err = capsys.readouterr().err
-    assert rc == 2 and len(err.strip().splitlines()) == 1 and "one log" in err, err
-    assert not (tmp_path / "m.yaml").exists()
+    assert main(["calibrate", *paths, "--env", "PaulSegment-v0", "--effects", "auto",
+                 "--out", str(tmp_path / "a.yaml")]) == 2
+    assert len(capsys.readouterr().err.strip().splitlines()) == 1
+    assert not (tmp_path / "a.yaml").exists()

@@ -257,6 +257,8 @@ class CalibResult:
     train: np.ndarray  # (N,) bool
     n_evals: int
     cost_history: list = field(default_factory=list)
+    # each log's held-out score and errors (softenvs.loop.generic._per_log), one per log fitted
+    logs: list = field(default_factory=list)
 
     def effect_dict(self) -> dict:
         return {e.name: e.to_dict() for e in self.effects}
@@ -272,8 +274,11 @@ class CalibResult:
 # ----------------------------------------------------------------------------- calibrate
 class _Problem:
     def __init__(self, log, adapter, effects, start_nominal, fixed, train):
-        self.log, self.a, self.train = log, adapter, train
-        self.meas = np.asarray(adapter.measured(log), float)
+        # several logs of one robot (a list): their samples concatenated in order, ``train``
+        # too; each log replayed from rest
+        self.logs = list(log) if isinstance(log, (list, tuple)) else [log]
+        self.log, self.a, self.train = self.logs[0], adapter, train
+        self.meas = np.concatenate([np.asarray(adapter.measured(lg), float) for lg in self.logs])
         self.effects_start = {n: dict(p or {}) for n, p in effects.items()}
         self.fixed = {n: dict(p or {}) for n, p in (fixed or {}).items()}
         known = set(adapter.candidates())
@@ -356,7 +361,20 @@ class _Problem:
     def predict(self, x, grid_choice):
         nominal, effects = self.build(x, grid_choice)
         self.n_evals += 1
-        return np.asarray(self.a.simulate(nominal, effects, self.log), float)
+        return self.replay(nominal, effects)
+
+    def replay(self, nominal, effects) -> np.ndarray:
+        """Predicted channels of every log, concatenated (N, C)."""
+        return np.concatenate([np.asarray(self.a.simulate(nominal, effects, lg), float)
+                               for lg in self.logs])
+
+    def switch_values(self, nominal, effects) -> dict:
+        """adapter.switch_values over every log, the values of each key concatenated."""
+        out = {}
+        for lg in self.logs:
+            for k, v in self.a.switch_values(nominal, effects, lg).items():
+                out[k] = np.concatenate([out[k], v]) if k in out else v
+        return out
 
     def residual(self, x, grid_choice):
         try:
@@ -394,7 +412,7 @@ def _search_switch(prob, x, gc):
     gc, info = dict(gc), {}
     for key, (lo, hi, _) in prob.switch.items():
         nominal, effects = prob.build(x, gc)
-        vals = prob.a.switch_values(nominal, effects, prob.log).get(key, np.zeros(0))
+        vals = prob.switch_values(nominal, effects).get(key, np.zeros(0))
         trials = _switch_trials(vals, lo, hi)
         costs = np.array([float(np.sum(prob.residual(x, {**gc, key: t}) ** 2))
                           for t, _ in trials])
@@ -417,12 +435,16 @@ def calibrate(log, adapter, effects: dict | None = None, train_fraction: float =
     """Fit the adapter's nominal parameters plus ``effects`` ({name: {param: start}}) to a log.
 
     fixed: {name: {param: value}} effect parameters held (effects listed only here are part of
-    the model at those values, not refitted). Returns a CalibResult (module docstring)."""
-    adapter.check_log(log)
+    the model at those values, not refitted). ``log``: one log, or a list of logs of one robot:
+    one set of parameters fitted to all (their samples weigh alike), each log replayed from rest
+    with its own held-out part (``CalibResult.logs``). Returns a CalibResult (module docstring)."""
+    logs = list(log) if isinstance(log, (list, tuple)) else [log]
+    for lg in logs:
+        adapter.check_log(lg)
     if int(max_nfev) < 1:
         raise ValueError(f"max_nfev must be >= 1, got {max_nfev!r}")
-    train = split_mask(log, adapter, train_fraction)
-    prob = _Problem(log, adapter, effects or {}, start_nominal, fixed, train)
+    train = np.concatenate([split_mask(lg, adapter, train_fraction) for lg in logs])
+    prob = _Problem(logs, adapter, effects or {}, start_nominal, fixed, train)
     x0 = prob.x0()
     lo = np.array([l[3] for l in prob.layout])
     hi = np.array([l[4] for l in prob.layout])
@@ -462,7 +484,7 @@ def calibrate(log, adapter, effects: dict | None = None, train_fraction: float =
 def _result(prob, res, grid_choice, lo, hi, switch_info=None) -> CalibResult:
     a = prob.a
     nominal, effects = prob.build(res.x, grid_choice)
-    pred = np.asarray(a.simulate(nominal, effects, prob.log), float)
+    pred = prob.replay(nominal, effects)
     err = pred - prob.meas
     train, held = prob.train, ~prob.train
     try:
@@ -506,7 +528,22 @@ def _result(prob, res, grid_choice, lo, hi, switch_info=None) -> CalibResult:
         heldout_rmse={g.key: group_rmse(err[held], g) for g in a.groups},
         train_rmse={g.key: group_rmse(err[train], g) for g in a.groups},
         heldout_rmse_mm=group_rmse(err[held], prim), pred=pred, train=train,
-        n_evals=prob.n_evals)
+        n_evals=prob.n_evals, logs=_per_log(prob, err))
+
+
+def _per_log(prob, err) -> list:
+    """Each log's part of a fit: held-out score (noise units) and RMS per group (its unit)."""
+    out, i0 = [], 0
+    for lg in prob.logs:
+        n = len(prob.a.measured(lg))
+        e, tr = err[i0:i0 + n], prob.train[i0:i0 + n]
+        i0 += n
+        prim = next(g for g in prob.a.groups if g.name == prob.a.primary)
+        out.append({"heldout_score": score(e[~tr], prob.a.groups),
+                    "train_score": score(e[tr], prob.a.groups),
+                    "heldout_rmse": {g.key: group_rmse(e[~tr], g) for g in prob.a.groups},
+                    "heldout_rmse_mm": group_rmse(e[~tr], prim)})
+    return out
 
 
 # ------------------------------------------------------------------------------ diagnose

@@ -15,8 +15,12 @@ from ..modelfile import is_loop_model, load_model, save_loop_model
 
 
 def save_fit(path, fit, log_path: str, train_fraction: float, rounds=()):
-    """Write a CalibResult (softenvs.loop.generic) as a model file; returns its path."""
-    prov = {"log": str(log_path), "train_fraction": float(train_fraction),
+    """Write a CalibResult (softenvs.loop.generic) as a model file; returns its path.
+    ``log_path``: the log's path, or a list of the paths of several logs fitted together
+    (provenance ``logs``: each one's path, held-out score and errors)."""
+    several = isinstance(log_path, (list, tuple))
+    prov = {**({"logs": [{"path": str(p), **r} for p, r in zip(log_path, fit.logs)]} if several
+               else {"log": str(log_path)}), "train_fraction": float(train_fraction),
             "heldout_score": float(fit.heldout_score), "train_score": float(fit.train_score),
             "heldout_rmse": {k: float(v) for k, v in fit.heldout_rmse.items()},
             "params": fit.params, "unidentified": list(fit.flags), "rounds": list(rounds)}

@@ -1020,7 +1020,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(fn=cmd_compare)
     p = cmd("calibrate", "fit the nominal model (and effects) on the first commands, report the "
             "error on the held-out rest, and write a model file for gym.make(ID, model=FILE)",
-            "softenvs calibrate log.csv --effects +creep --out model.yaml")
+            "softenvs calibrate log.csv --effects +creep --out model.yaml\n  softenvs calibrate "
+            "day1.csv day2.csv --effects creep --out model.yaml   # one robot, two mountings")
     common(p, several=True)
     p.add_argument("--effects", default="none",
                    help="auto: add effects while the diagnosis finds one that helps; none: the "

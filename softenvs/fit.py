@@ -18,6 +18,12 @@ sensitivity (infinite interval) or at a bound is flagged as not identified by th
 
 Split. Held-out samples are the last ``1 - train_fraction`` of the *commands* (contiguous), with
 every sample of a held-out command excluded from fitting (the state still runs through them).
+
+Several logs of one robot (days, sessions): one set of nominal and effect parameters for all; each
+log has its own closed-form mounting (the base sensor is re-taped between days), its own split
+(the last commands of each log held out) and effect states starting at rest at its first sample.
+Their training residuals are concatenated (every sample weighs alike); ``FitResult.logs`` holds
+each log's mounting and held-out error, the pooled errors are over all logs' samples.
 """
 
 from __future__ import annotations

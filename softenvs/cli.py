@@ -10,6 +10,7 @@ be writable; outputs go to a temporary file renamed into place.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import html
 import json
 import sys
@@ -43,8 +44,10 @@ def _preflight(a) -> None:
             outs = (log_outputs("--out", a.out) if a.format == "canonical" else [("--out", a.out)])
         elif cmd == "replay":
             outs = log_outputs("--out", a.out)
-        elif cmd in ("compare", "diagnose"):
+        elif cmd == "compare":
             outs = [("--json", a.json), ("--report", a.report)]
+        elif cmd == "diagnose":  # several logs: a report each (report_paths)
+            outs = [("--json", a.json)] + [("--report", r) for r in report_paths(a.report, a.log)]
         elif cmd == "calibrate":
             outs = [("--out", a.out), ("--json", a.json)]
         elif cmd == "demo":
@@ -539,20 +542,79 @@ def diagnose_report(log, doc, extras, robot, log_path, env, out_html):
     _write_text(out_html, rp.page(f"diagnosis of {Path(log_path).name}", secs))
 
 
+def report_paths(report, logs) -> list:
+    """diagnose's --report file of each log: ``report`` itself for one log; for several,
+    ``<report stem>-<log stem><report suffix>`` beside it (diagnosis.html with D.csv and P.csv:
+    diagnosis-D.html, diagnosis-P.html). Two logs of one stem are refused (one line)."""
+    if report is None:
+        return []
+    logs = logs if isinstance(logs, list) else [logs]
+    if len(logs) == 1:
+        return [report]
+    r = Path(report)
+    if not r.name or r.name in (".", ".."):
+        raise UsageError(f"--report {report}: not a file name")
+    out, seen = [], {}
+    for lg in logs:
+        stem = Path(lg).stem
+        q = r.with_name(f"{r.stem}-{stem}{r.suffix}")
+        if stem in seen:
+            raise UsageError(f"--report {report}: logs {seen[stem]} and {lg} would both write "
+                             f"{q}; rename one, or diagnose them one at a time")
+        seen[stem] = lg
+        out.append(q)
+    return out
+
+
+@contextlib.contextmanager
+def _ray_session(a):
+    """--ray [ADDRESS]: Ray started or joined for the command (softenvs.parallel.session, before
+    the fits; a bad address or a missing Ray is a one-line error) and a stderr line saying so."""
+    from .parallel import session
+
+    with session(getattr(a, "ray", None) if a is not None else None) as info:
+        if info is not None:
+            print(f"ray {info['address']}: {info['nodes']} node(s), {info['cpus']:g} CPUs",
+                  file=sys.stderr)
+        yield info
+
+
+def _print_diagnoses(a, results) -> None:
+    """Each log's ranking, verdict and next step (a ``== LOG`` line above each of several)."""
+    for path, (doc, _) in zip(a.log, results):
+        if len(a.log) > 1:
+            print(f"== {path}")
+        _print_ranking(doc)
+        print(f"next: {next_step(doc, path, a.env, a.model)}")
+
+
+def _diagnosis_json(docs: list, **kw) -> str:
+    """--json: one log's document as it is; several logs' as a list, in the order given."""
+    return json.dumps(docs[0] if len(docs) == 1 else docs, indent=2, **kw)
+
+
 def cmd_diagnose(a):
-    from .diagnose import diagnose
+    from .diagnose import diagnose, diagnose_many
 
     robot, eff_model, _ = _robot_and_model(a.env, a.model)
-    log = _checked_log(a, robot, fits=True)
-    doc, extras = _run_with_bar("diagnosing", diagnose, log, a.env, robot, eff_model,
-                                start_nominal=None, train_fraction=a.train_fraction,
-                                log_name=str(a.log), candidates=_candidates_arg(a))
-    _print_ranking(doc)
-    print(f"next: {next_step(doc, a.log, a.env, a.model)}")
+    logs = _checked_logs(a, robot)  # every log checked before any fit; one given twice refused
+    kw = dict(start_nominal=None, train_fraction=a.train_fraction,
+              candidates=_candidates_arg(a))
+    with _ray_session(a):
+        if len(logs) == 1:
+            results = [_run_with_bar("diagnosing", diagnose, logs[0], a.env, robot, eff_model,
+                                     log_name=str(a.log[0]), ray=a.ray, **kw)]
+        else:  # every (log, candidate) fit at once
+            results = _run_with_bar(f"diagnosing {len(logs)} logs", diagnose_many,
+                                    [((lg, a.env, robot, eff_model), {**kw, "log_name": str(p)})
+                                     for p, lg in zip(a.log, logs)], ray=a.ray)
+    _print_diagnoses(a, results)
     if a.json:  # with the data checks (time_stamps among them)
-        _write_text(a.json, json.dumps({**doc, "data_checks": extras["checks"]}, indent=2))
-    if a.report:
-        diagnose_report(log, doc, extras, robot, a.log, a.env, a.report)
+        _write_text(a.json, _diagnosis_json([{**doc, "data_checks": ex["checks"]}
+                                             for doc, ex in results]))
+    for path, log, (doc, extras), rep in zip(a.log, logs, results,
+                                             report_paths(a.report, a.log)):
+        diagnose_report(log, doc, extras, robot, path, a.env, rep)
 
 
 def _candidates_arg(a) -> list[str] | None:
@@ -834,10 +896,9 @@ def generic_calibrate(a, ad):
 
 
 def generic_diagnose(a, ad):
-    from . import report as rp
     from .loop import generic
 
-    log = _generic_checked_log(a, ad, fits=True)
+    logs = _generic_checked_logs(a, ad)  # every log checked before any fit
     start, eff_model, _ = _generic_model(a, ad)
     cands = _candidates_arg(a)
     if cands is not None:
@@ -845,35 +906,49 @@ def generic_diagnose(a, ad):
         if bad:
             raise UsageError(f"unknown candidate effect(s) {', '.join(bad)} for {ad.env_id}; "
                              f"known: {', '.join(ad.candidates())}")
-    doc, extras = _run_with_spinner("diagnosing", generic.diagnose, log, ad, eff_model,
-                                    start if a.model is not None else None,
-                                    train_fraction=a.train_fraction, log_name=str(a.log),
-                                    candidates=cands)
-    _print_ranking(doc)
-    print(f"next: {next_step(doc, a.log, a.env, a.model)}")
+    kw = dict(train_fraction=a.train_fraction, candidates=cands)
+    start = start if a.model is not None else None
+    with _ray_session(a):
+        if len(logs) == 1:
+            results = [_run_with_spinner("diagnosing", generic.diagnose, logs[0], ad, eff_model,
+                                         start, log_name=str(a.log[0]), ray=a.ray, **kw)]
+        else:  # every (log, candidate) fit at once
+            results = _run_with_spinner(
+                f"diagnosing {len(logs)} logs", generic.diagnose_many,
+                [((lg, ad, eff_model, start), {**kw, "log_name": str(p)})
+                 for p, lg in zip(a.log, logs)], ray=a.ray)
+    _print_diagnoses(a, results)
     if a.json:  # with the data checks: the time stamps as read (softenvs.timestamps)
         from .timestamps import entry
 
-        _write_text(a.json, json.dumps({**doc, "data_checks": {"time_stamps": entry(log)}},
-                                       indent=2, default=float))
-    if a.report:
-        from .loop.compare import fig_channels
-        from .verdict import RANKING_COLUMNS, html_section, ranking_rows
+        _write_text(a.json, _diagnosis_json([{**doc, "data_checks": {"time_stamps": entry(lg)}}
+                                             for lg, (doc, _) in zip(logs, results)],
+                                            default=float))
+    for path, log, (doc, extras), rep in zip(a.log, logs, results,
+                                             report_paths(a.report, a.log)):
+        _generic_report(a, ad, path, log, doc, extras, rep)
 
-        meas = np.asarray(ad.measured(log), float)
-        secs = [html_section(doc),
-                ("next step", f"<pre>{html.escape(next_step(doc, a.log, a.env, a.model))}</pre>"),
-                ("ranking (improvement: fall of the noise-weighted held-out score)",
-                 rp.table(ranking_rows(doc), RANKING_COLUMNS)),
-                ("current model: measured vs simulated",
-                 rp._png(fig_channels(log, ad, extras["base"].pred, meas,
-                                      train_fraction=a.train_fraction)))]
-        for r in doc["ranking"][:1]:
-            f = extras["fits"][r["effect"]]
-            secs.append((f"with {r['effect']}", rp._png(fig_channels(
-                log, ad, f.pred, meas, f"with {r['effect']}: held-out score "
-                f"{f.heldout_score:.3f} noise units", train_fraction=a.train_fraction))))
-        _write_text(a.report, rp.page(f"diagnosis of {Path(a.log).name}", secs))
+
+def _generic_report(a, ad, path, log, doc, extras, out_html) -> None:
+    """The channel loop's diagnosis report of one log (verdict, ranking, measured vs simulated)."""
+    from . import report as rp
+    from .loop.compare import fig_channels
+    from .verdict import RANKING_COLUMNS, html_section, ranking_rows
+
+    meas = np.asarray(ad.measured(log), float)
+    secs = [html_section(doc),
+            ("next step", f"<pre>{html.escape(next_step(doc, path, a.env, a.model))}</pre>"),
+            ("ranking (improvement: fall of the noise-weighted held-out score)",
+             rp.table(ranking_rows(doc), RANKING_COLUMNS)),
+            ("current model: measured vs simulated",
+             rp._png(fig_channels(log, ad, extras["base"].pred, meas,
+                                  train_fraction=a.train_fraction)))]
+    for r in doc["ranking"][:1]:
+        f = extras["fits"][r["effect"]]
+        secs.append((f"with {r['effect']}", rp._png(fig_channels(
+            log, ad, f.pred, meas, f"with {r['effect']}: held-out score "
+            f"{f.heldout_score:.3f} noise units", train_fraction=a.train_fraction))))
+    _write_text(out_html, rp.page(f"diagnosis of {Path(path).name}", secs))
 
 
 def generic_replay(a, ad):
@@ -978,6 +1053,13 @@ def build_parser() -> argparse.ArgumentParser:
 
         p.add_argument("--force", action="store_true", help=FORCE_HELP)
 
+    def ray(p, what):
+        p.add_argument("--ray", nargs="?", const="local", default=None, metavar="ADDRESS",
+                       help=f"run {what} as Ray tasks (extra 'cluster'): --ray alone starts a "
+                            "local instance, --ray HOST:PORT (or auto) joins that cluster, "
+                            "whose workers need softenvs; put it after the logs or write "
+                            "--ray=ADDRESS; default: a process pool on this machine")
+
     def cmd(name, help, example):
         return sub.add_parser(name, help=help, description=help.replace("%%", "%"),
                               formatter_class=_HelpFormatter, epilog="example:\n  " + example)
@@ -1037,7 +1119,13 @@ def build_parser() -> argparse.ArgumentParser:
             "candidate effect, ranks them by held-out error removed (with 95 %% bootstrap "
             "intervals) and gives a verdict", "softenvs diagnose log.csv --report "
             "diagnosis.html --json diagnosis.json")
-    common(p)
+    common(p, log=False)
+    p.add_argument("log", nargs="+", help="measured logs: canonical CSV (+ JSON sidecar) or raw "
+                   "EM-tracker logs of the flagship; several: one diagnosis each, their fits "
+                   "run together (--json: a list; --report R.html: R-<log stem>.html each)")
+    allow_out_of_range(p)
+    period(p)
+    ray(p, "every candidate fit of every log")
     p.add_argument("--candidates", default=None,
                    help="only try these effects, e1,e2 (default: every effect the robot has)")
     p.add_argument("--json", default=None, help="also write the diagnosis as JSON here")

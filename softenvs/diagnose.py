@@ -21,7 +21,6 @@
 
 from __future__ import annotations
 
-import multiprocessing as mp
 import time
 
 import numpy as np
@@ -30,6 +29,7 @@ from . import verdict
 from .effects import REGISTRY
 from .fit import Calibrator, FitResult, noise_floor_mm, rmse, start_from
 from .logs import Log
+from .parallel import drive, map_keyed, map_unordered
 
 SIGNATURE_TEXT = {
     "hysteresis": "residual follows the direction the command was approached from "
@@ -223,13 +223,58 @@ def _verdict(log: Log, base: FitResult, ranked: list, floor: float) -> dict:
 def diagnose(log: Log, env: str, robot, model_effects: dict | None = None,
              start_nominal: dict | None = None, train_fraction: float = 0.8,
              processes: int = 2, progress=None, log_name: str = "",
-             candidates: list | None = None, screen: int | None = None) -> tuple[dict, dict]:
+             candidates: list | None = None, screen: int | None = None,
+             ray: str | None = None) -> tuple[dict, dict]:
     """Returns (the JSON document, extras for the report: fits and correlations).
 
     candidates: names to try (default: every candidate of the robot). screen: fit only the
     ``screen`` candidates whose residual signature (computed from the log, no fit) explains the
     most residual variance; the others are listed in ``considered`` as screened out. The
-    document's ``verdict`` and ``ranking[i]["improvement_ci95"]`` come from softenvs.verdict."""
+    document's ``verdict`` and ``ranking[i]["improvement_ci95"]`` come from softenvs.verdict.
+    processes, ray: where the candidate fits run (softenvs.parallel.map_unordered: a pool of
+    ``processes`` workers, or Ray tasks on "local" or a cluster's address)."""
+    steps = diagnose_steps(log, env, robot, model_effects, start_nominal, train_fraction,
+                           progress, log_name, candidates, screen)
+    return drive(steps, lambda jobs: map_unordered(_fit_candidate, jobs, processes, ray=ray))
+
+
+def diagnose_many(calls, processes: int = 2, ray: str | None = None,
+                  progress=None) -> list[tuple[dict, dict]]:
+    """Several independent diagnoses (one per log): calls are [(args, kwargs)] of
+    ``diagnose_steps``. Each baseline is fitted here in turn, then every (log, candidate) fit goes
+    to softenvs.parallel at once (a cluster runs them all together); each diagnosis is the one
+    ``diagnose`` gives. progress(done, total, label). Returns [(doc, extras)] in calls' order."""
+    steps = [diagnose_steps(*args, **kwargs) for args, kwargs in calls]
+    jobs = []
+    for i, s in enumerate(steps):
+        if progress:
+            progress(i, None, f"fitting the current model of log {i + 1}/{len(steps)}")
+        jobs.append(next(s))
+    total = len(steps) + sum(map(len, jobs))
+    results = [[] for _ in steps]
+    items = [(i, j) for i, js in enumerate(jobs) for j in js]
+    for done, (i, r) in enumerate(map_keyed(_fit_candidate, items, processes, ray), 1):
+        results[i].append(r)
+        if progress:
+            progress(len(steps) + done, total, f"log {i + 1}: fitted + {r[0]}")
+    out = []
+    for s, r in zip(steps, results):
+        try:
+            s.send(r)
+        except StopIteration as e:
+            out.append(e.value)
+        else:
+            raise RuntimeError("diagnose_steps yielded its jobs twice")
+    return out
+
+
+def diagnose_steps(log: Log, env: str, robot, model_effects: dict | None = None,
+                   start_nominal: dict | None = None, train_fraction: float = 0.8,
+                   progress=None, log_name: str = "", candidates: list | None = None,
+                   screen: int | None = None):
+    """``diagnose`` as steps (softenvs.parallel.drive): fits the baseline here, yields the
+    candidate jobs (arguments of ``_fit_candidate``), is sent their results ((name, FitResult)
+    pairs in any order, consumed as they come) and returns (doc, extras)."""
     known = candidates_for(robot)
     bad = [n for n in (candidates or []) if n not in known]
     if bad:
@@ -259,14 +304,7 @@ def diagnose(log: Log, env: str, robot, model_effects: dict | None = None,
 
     if progress:
         progress(1, len(cands) + 1, "fitting each candidate effect")
-    if processes > 1 and len(jobs) > 1:
-        # forkserver, not fork: a caller's threads (torch, Ray, a GUI) may hold locks at fork time,
-        # and a forked worker would wait on them forever
-        ctx = mp.get_context("forkserver")
-        with ctx.Pool(processes) as pool:
-            collect(pool.imap_unordered(_fit_candidate, jobs))
-    else:
-        collect(map(_fit_candidate, jobs))
+    collect((yield jobs))  # run by diagnose / diagnose_many (softenvs.parallel)
     floor = noise_floor_mm(log)
     b = base.heldout_rmse_mm
     classes = sample_classes(log, ~base.train)

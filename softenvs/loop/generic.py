@@ -57,7 +57,6 @@ from __future__ import annotations
 import abc
 
 import itertools
-import multiprocessing as mp
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -65,6 +64,7 @@ from scipy.optimize import OptimizeResult, least_squares
 
 from .. import verdict
 from ..effects.base import Effect
+from ..parallel import drive, map_keyed, map_unordered
 
 
 @dataclass(frozen=True)
@@ -566,7 +566,40 @@ def _r(v, n=4):
 
 def diagnose(log, adapter, model_effects: dict | None = None, start_nominal: dict | None = None,
              train_fraction: float = 0.8, processes: int = 2, log_name: str = "",
-             max_nfev: int = 50, candidates: list | None = None) -> tuple[dict, dict]:
+             max_nfev: int = 50, candidates: list | None = None,
+             ray: str | None = None) -> tuple[dict, dict]:
+    """``diagnose_steps`` with its candidate fits run by softenvs.parallel.map_unordered: a pool
+    of ``processes`` workers, or Ray tasks with ``ray`` ("local" or a cluster's address)."""
+    steps = diagnose_steps(log, adapter, model_effects, start_nominal, train_fraction, log_name,
+                           max_nfev, candidates)
+    return drive(steps, lambda jobs: map_unordered(_fit_candidate, jobs, processes, ray=ray))
+
+
+def diagnose_many(calls, processes: int = 2, ray: str | None = None) -> list[tuple[dict, dict]]:
+    """Several independent diagnoses (one per log): calls are [(args, kwargs)] of
+    ``diagnose_steps``. Each baseline is fitted here in turn, then every (log, candidate) fit goes
+    to softenvs.parallel at once; each diagnosis is the one ``diagnose`` gives. Returns
+    [(doc, extras)] in calls' order."""
+    steps = [diagnose_steps(*args, **kwargs) for args, kwargs in calls]
+    jobs = [next(s) for s in steps]
+    results = [[] for _ in steps]
+    items = [(i, j) for i, js in enumerate(jobs) for j in js]
+    for i, r in map_keyed(_fit_candidate, items, processes, ray):
+        results[i].append(r)
+    out = []
+    for s, r in zip(steps, results):
+        try:
+            s.send(r)
+        except StopIteration as e:
+            out.append(e.value)
+        else:
+            raise RuntimeError("diagnose_steps yielded its jobs twice")
+    return out
+
+
+def diagnose_steps(log, adapter, model_effects: dict | None = None,
+                   start_nominal: dict | None = None, train_fraction: float = 0.8,
+                   log_name: str = "", max_nfev: int = 50, candidates: list | None = None):
     """Fit the current model (nominal + model_effects held at their values), then add each
     candidate effect, refit (nominal + the candidate's parameters) and rank by held-out score.
 
@@ -579,6 +612,9 @@ def diagnose(log, adapter, model_effects: dict | None = None, start_nominal: dic
     {group_unit: per-channel noise}, baseline.noise_floor_score; ranking[i].heldout_score,
     ranking[i].heldout_rmse, ranking[i].improvement_ci95; verdict (softenvs.verdict, in noise
     units, floor 1). extras: {"base": CalibResult, "fits": {name: CalibResult}}.
+
+    As steps (softenvs.parallel.drive): yields the candidate jobs (arguments of
+    ``_fit_candidate``) and is sent their results ((name, CalibResult) pairs, any order).
     """
     model_effects = {n: dict(v or {}) for n, v in (model_effects or {}).items()}
     known = adapter.candidates()
@@ -593,13 +629,7 @@ def diagnose(log, adapter, model_effects: dict | None = None, start_nominal: dic
                      start_nominal=start_nominal, fixed=model_effects, max_nfev=max_nfev)
     jobs = [(log, adapter, base.nominal, model_effects, n, train_fraction, max_nfev)
             for n in cands]
-    if processes > 1 and len(jobs) > 1:
-        # forkserver, not fork: a caller's threads (torch, Ray, a GUI) may hold locks at fork time,
-        # and a forked worker would wait on them forever
-        with mp.get_context("forkserver").Pool(min(int(processes), len(jobs))) as pool:
-            fits = dict(pool.map(_fit_candidate, jobs))
-    else:
-        fits = dict(map(_fit_candidate, jobs))
+    fits = dict((yield jobs))  # run by diagnose / diagnose_many (softenvs.parallel)
     floor = adapter.noise_floor(log)
     fscore = floor_score(floor, adapter.groups)
     prim = next(g for g in adapter.groups if g.name == adapter.primary)

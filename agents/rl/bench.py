@@ -56,7 +56,9 @@ class RLConfig:
     """Sizes of a run. n_steps: the budget N (commands) of every method; n_targets: evaluation
     goals (reset seeds target_seed ...); fnn_epochs: full-batch epochs of the inverse FNN;
     seed_epochs: epochs of the gradient-trained seed nets (seed 000's LSTM, seed 002's GRU);
-    seed_pipelines: add the seeds' own IK rows."""
+    seed_pipelines: add the seeds' own IK rows; n_envs: env copies stepped in worker processes
+    while PPO and SAC train; curve_points: evaluations along training (the learning curve, on
+    curve_targets of the targets; 0: none)."""
 
     envs: tuple = ALL_ENVS
     n_steps: int = 2000
@@ -69,6 +71,9 @@ class RLConfig:
     algos: tuple = ("ppo", "sac")
     logdir: str | None = None
     quick: bool = field(default=False)
+    n_envs: int = 1
+    curve_points: int = 0
+    curve_targets: int = 20
 
     @classmethod
     def quick_cfg(cls, seed: int = 0, **kw) -> "RLConfig":
@@ -85,8 +90,10 @@ def _note(msg: str) -> None:
     print(f"[softenvs.agents.rl {time.strftime('%H:%M:%S')}] {msg}", file=sys.stderr, flush=True)
 
 
-def run(cfg: RLConfig | None = None, verbose: bool = False, note=None) -> list[dict]:
-    """The benchmark's rows (module docstring)."""
+def run(cfg: RLConfig | None = None, verbose: bool = False, note=None,
+        curves: dict | None = None) -> list[dict]:
+    """The benchmark's rows (module docstring). ``curves``, when given and cfg.curve_points > 0,
+    receives {setting: {"PPO"/"SAC": [{"commands", "mean", "median", "success_rate", "unit"}]}}."""
     import torch
 
     from .ik import SEED_PIPELINES, InverseFNN, Seed004Feedforward, collect
@@ -105,11 +112,15 @@ def run(cfg: RLConfig | None = None, verbose: bool = False, note=None) -> list[d
             setting = f"{env_id} N={cfg.n_steps}"
             targets = make_targets(env_id, cfg.n_targets, cfg.target_seed)
             results = {}
+            every = max(1, cfg.n_steps // cfg.curve_points) if cfg.curve_points else None
             for algo in cfg.algos:
                 t0 = time.time()
                 model, _ = train(env_id, algo, cfg.n_steps, cfg.seed, logdir,
-                                 verbose=int(verbose))
+                                 verbose=int(verbose), n_envs=cfg.n_envs, curve_every=every,
+                                 curve_targets=targets[:cfg.curve_targets])
                 results[algo.upper()] = (evaluate(model, env_id, targets), time.time() - t0)
+                if curves is not None and every:
+                    curves.setdefault(setting, {})[algo.upper()] = model.curve_
             t0 = time.time()
             X, A, R = collect(env_id, cfg.n_steps, cfg.seed, raw=True)
             t_collect = time.time() - t0
@@ -172,6 +183,39 @@ def table(rows: list[dict]) -> str:
     return "\n".join(lines)
 
 
+def plot_curves(curves: dict, rows: list[dict], path) -> None:
+    """PNG: per env, mean error on the curve targets vs. commands sent for PPO and SAC, with
+    the learned-IK pipelines' final mean error (all targets) at the same N as markers."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    n = len(curves)
+    fig, axes = plt.subplots(1, n, figsize=(4.2 * n, 3.4), squeeze=False)
+    for ax, (setting, algos) in zip(axes[0], curves.items()):
+        unit = "mm"
+        for algo, pts in algos.items():
+            unit = pts[-1]["unit"]
+            ax.plot([p["commands"] for p in pts], [p["mean"] for p in pts], marker=".",
+                    label=f"{algo} (curve targets)")
+        N = int(setting.split("N=")[1])
+        for r in rows:
+            if r["setting"] == setting and r["metric"].startswith("mean_err") \
+                    and r["method"] not in algos and "command" not in r["method"]:
+                ax.plot([N], [r["ours"]], marker="D", linestyle="none",
+                        label=f"{r['method']} at N")
+        ax.set_yscale("log")
+        ax.set_xlabel("commands sent (env steps)")
+        ax.set_ylabel(f"mean tip error ({unit})")
+        ax.set_title(setting, fontsize=9)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=6)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
 def bench(cfg, verbose: bool) -> list[dict]:
     """Entry of softenvs.agents.bench: ``cfg`` is its Config (softenvs.agents.benchkit); the quick
     RLConfig when its n_train is below the full default."""
@@ -194,7 +238,18 @@ def main(argv=None) -> int:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--logdir", default=None, help="where policies and TensorBoard logs go")
     ap.add_argument("--json", type=Path, default=None, help="write the rows to this JSON file")
+    ap.add_argument("--n-envs", type=int, default=1,
+                    help="env copies stepped in worker processes while PPO/SAC train")
+    ap.add_argument("--curve-points", type=int, default=0,
+                    help="evaluations along training: the learning curve (JSON 'curves')")
+    ap.add_argument("--plot", type=Path, default=None,
+                    help="write the learning curves to this PNG (needs --curve-points)")
     args = ap.parse_args(argv)
+    if not 1 <= args.n_envs <= 256:
+        ap.error("--n-envs must be in [1, 256]")
+    if args.curve_points < 0 or (args.plot is not None and args.curve_points < 1):
+        ap.error("--curve-points must be >= 0, and >= 1 with --plot")
+
     cfg = RLConfig.quick_cfg(args.seed) if args.quick else RLConfig(seed=args.seed)
     if args.steps is not None:
         if args.steps < 1:
@@ -211,13 +266,20 @@ def main(argv=None) -> int:
             ap.error(f"unknown env(s) {bad}; choose from {', '.join(ALL_ENVS)}")
         cfg.envs = envs
     cfg.logdir = args.logdir
+    cfg.n_envs, cfg.curve_points = args.n_envs, args.curve_points
     t0 = time.time()
-    rows = run(cfg)
+    curves: dict = {}
+    rows = run(cfg, curves=curves)
     print(table(rows))
     print(f"\n{len(rows)} rows in {time.time() - t0:.1f} s")
+    for out in (args.json, args.plot):
+        if out is not None:
+            out.parent.mkdir(parents=True, exist_ok=True)
     if args.json is not None:
-        args.json.parent.mkdir(parents=True, exist_ok=True)
-        args.json.write_text(json.dumps({"benchmark": "rl", "rows": rows}, indent=2))
+        args.json.write_text(json.dumps({"benchmark": "rl", "rows": rows, "curves": curves,
+                                         "n_envs": cfg.n_envs}, indent=2))
+    if args.plot is not None:
+        plot_curves(curves, rows, args.plot)
     return 0
 
 

@@ -4,8 +4,12 @@
 one command = one robot interaction; ``episode_steps`` commands per episode, the robot vented
 at each reset) and writes into ``logdir``: ``{name}.zip`` (the SB3 model), ``{name}.json``
 (provenance: env, algorithm, budget, seed, hyperparameters, the task's normalisation, versions,
-date, wall time) and TensorBoard events under ``{name}_K/`` (K = 1, 2, ... per rerun in the same
-logdir; the JSON names it). ``evaluate(policy, env_id,
+date, wall time, the learning curve) and TensorBoard events under ``{name}_K/`` (K = 1, 2, ...
+per rerun in the same logdir; the JSON names it). ``n_envs > 1`` steps that many copies of the
+env in worker processes (SB3's ``SubprocVecEnv``, forkserver; copy i seeded ``seed + i``); the
+budget still counts commands over all copies, and SAC takes one gradient step per command.
+``curve_every`` evaluates the policy on fixed targets every that many commands (the learning
+curve: commands sent vs. mean / median tip error and success rate). ``evaluate(policy, env_id,
 targets)`` commands the policy (deterministic action) toward fixed goals on the noise-free env
 and returns the errors (mm, or deg for FiberSPA-v0) and the env's success rate.
 """
@@ -14,6 +18,7 @@ from __future__ import annotations
 
 import copy
 import datetime as _dt
+import functools
 import json
 import time
 from pathlib import Path
@@ -49,11 +54,79 @@ def hyperparams(algo: str, total_timesteps: int, episode_steps: int) -> dict:
     raise ValueError(f"algo must be one of {ALGOS}, got {algo!r}")
 
 
+def vec_hyperparams(algo: str, total_timesteps: int, episode_steps: int, n_envs: int) -> dict:
+    """``hyperparams`` for ``n_envs`` copies: PPO's rollout of n_steps commands is split over
+    the copies (n_steps // n_envs each, so a rollout still sends about as many commands, and
+    the mini-batch divides it); SAC steps every copy once per call and takes n_envs gradient
+    steps, one per command. One copy: exactly ``hyperparams``."""
+    hp = hyperparams(algo, total_timesteps, episode_steps)
+    if n_envs == 1:
+        return hp
+    if algo == "ppo":
+        per = max(2, hp["n_steps"] // n_envs)
+        hp["n_steps"] = per
+        hp["batch_size"] = min(per * n_envs, _divisor(per * n_envs, 64))
+    else:
+        hp["gradient_steps"] = int(n_envs)
+    return hp
+
+
 def _divisor(n: int, at_most: int) -> int:
     """The largest divisor of n that is <= at_most, or at_most when that divisor is below a
     quarter of it (e.g. prime n)."""
     best = max(d for d in range(1, max(1, at_most) + 1) if n % d == 0)
     return best if best >= max(2, at_most // 4) else at_most
+
+
+def _seeded_env(env_id: str, episode_steps: int, seed: int):
+    """One copy of the RL env, its goal sampler, noise and action sampling seeded; Monitor
+    records the episode returns SB3 logs (module level: a worker process builds it)."""
+    from stable_baselines3.common.monitor import Monitor
+
+    env = Monitor(make_env(env_id, episode_steps))
+    env.reset(seed=int(seed))
+    env.action_space.seed(int(seed))
+    return env
+
+
+def vec_env(env_id: str, episode_steps: int, n_envs: int, seed: int):
+    """``n_envs`` seeded copies: in this process for one, else SubprocVecEnv (forkserver: a
+    worker never inherits the caller's threads and their locks)."""
+    from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
+
+    fns = [functools.partial(_seeded_env, env_id, episode_steps, int(seed) + i)
+           for i in range(int(n_envs))]
+    return DummyVecEnv(fns) if n_envs == 1 else SubprocVecEnv(fns, start_method="forkserver")
+
+
+def _curve_callback(env_id: str, episode_steps: int, every: int, targets, seed: int):
+    """An SB3 callback that evaluates the policy on ``targets`` every ``every`` commands (and
+    at the end); ``.points``: [{"commands", "mean", "median", "success_rate", "unit"}]."""
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    class Curve(BaseCallback):
+        def __init__(self):
+            super().__init__()
+            self.points, self._next = [], int(every)
+
+        def _eval(self):
+            res = evaluate(self.model, env_id, targets, episode_steps, seed=seed)
+            self.points.append({"commands": int(self.num_timesteps), "mean": res["mean"],
+                                "median": res["median"], "success_rate": res["success_rate"],
+                                "unit": res["unit"]})
+
+        def _on_step(self) -> bool:
+            if self.num_timesteps >= self._next:
+                self._eval()
+                while self._next <= self.num_timesteps:
+                    self._next += int(every)
+            return True
+
+        def _on_training_end(self) -> None:
+            if not self.points or self.points[-1]["commands"] != self.num_timesteps:
+                self._eval()
+
+    return Curve()
 
 
 def _versions() -> dict:
@@ -72,9 +145,13 @@ def run_name(env_id: str, algo: str, seed: int) -> str:
 
 def train(env_id: str, algo: str = "ppo", total_timesteps: int = 1000, seed: int = 0,
           logdir: str | Path = "runs/rl", episode_steps: int = 1, verbose: int = 0,
-          **overrides):
+          n_envs: int = 1, curve_every: int | None = None, curve_targets=None, **overrides):
     """Train ``algo`` ("ppo" | "sac") on ``env_id``'s reaching task for ``total_timesteps``
-    commands; returns (model, path of the .zip). ``overrides`` replace hyperparameters."""
+    commands; returns (model, path of the .zip). ``overrides`` replace hyperparameters.
+
+    n_envs: env copies stepped in parallel worker processes. curve_every (commands) with
+    curve_targets ((n, d) goals, env units): the learning curve, in the provenance JSON's
+    ``curve`` and on ``model.curve_``."""
     import torch
     from stable_baselines3 import PPO, SAC
 
@@ -83,20 +160,35 @@ def train(env_id: str, algo: str = "ppo", total_timesteps: int = 1000, seed: int
         raise ValueError(f"algo must be one of {ALGOS}, got {algo!r}")
     if int(total_timesteps) < 1 or int(episode_steps) < 1:
         raise ValueError("total_timesteps and episode_steps must be >= 1")
+    if not 1 <= int(n_envs) <= 256:
+        raise ValueError(f"n_envs must be in [1, 256], got {n_envs!r}")
+    if curve_every is not None and (int(curve_every) < 1 or curve_targets is None):
+        raise ValueError("curve_every needs curve_targets and must be >= 1 (commands)")
     torch.set_num_threads(1)
     logdir = Path(logdir)
     logdir.mkdir(parents=True, exist_ok=True)
-    hp = {**hyperparams(algo, total_timesteps, episode_steps), **overrides}
-    env = make_env(env_id, episode_steps)
-    env.reset(seed=int(seed))  # seeds the env's goal sampler and noise
-    env.action_space.seed(int(seed))
+    hp = {**vec_hyperparams(algo, total_timesteps, episode_steps, int(n_envs)), **overrides}
+    if n_envs == 1:
+        env = make_env(env_id, episode_steps)
+        env.reset(seed=int(seed))  # seeds the env's goal sampler and noise
+        env.action_space.seed(int(seed))
+    else:
+        env = vec_env(env_id, episode_steps, int(n_envs), int(seed))
     cls = PPO if algo == "ppo" else SAC
     name = run_name(env_id, algo, seed)
+    curve = None if curve_every is None else _curve_callback(
+        env_id, episode_steps, int(curve_every), np.asarray(curve_targets, float), seed=0)
     t0 = time.time()
-    model = cls("MlpPolicy", env, seed=int(seed), device="cpu", verbose=verbose,
-                tensorboard_log=str(logdir), **copy.deepcopy(hp))  # SB3 edits policy_kwargs
-    model.learn(total_timesteps=int(total_timesteps), tb_log_name=name, progress_bar=False)
-    wall = time.time() - t0
+    try:
+        model = cls("MlpPolicy", env, seed=int(seed), device="cpu", verbose=verbose,
+                    tensorboard_log=str(logdir), **copy.deepcopy(hp))  # SB3 edits policy_kwargs
+        model.learn(total_timesteps=int(total_timesteps), tb_log_name=name, progress_bar=False,
+                    callback=curve)
+    finally:
+        wall = time.time() - t0
+        if n_envs > 1:
+            env.close()
+    model.curve_ = [] if curve is None else curve.points
     tb_dir = Path(model.logger.get_dir()).name  # {name}_K: SB3 numbers repeated runs
     path = logdir / f"{name}.zip"
     model.save(str(path))
@@ -109,9 +201,10 @@ def train(env_id: str, algo: str = "ppo", total_timesteps: int = 1000, seed: int
                      "goal_sd": list(sd), "d0": d0, "unit": "m or rad (SI)"},
             "versions": _versions(), "date": _dt.datetime.now(_dt.timezone.utc).isoformat(),
             "wall_s": round(wall, 2), "policy": path.name,
-            "tensorboard": tb_dir}
+            "tensorboard": tb_dir, "n_envs": int(n_envs), "curve": model.curve_}
     (logdir / f"{name}.json").write_text(json.dumps(prov, indent=2, default=str))
-    env.close()
+    if n_envs == 1:
+        env.close()
     return model, path
 
 

@@ -169,3 +169,43 @@ def test_agents_bench_rl_quick_cli(tmp_path):
         assert rows[(m, s, "mean_err_mm")] < 0.5 * rows[("mid-range command", s, "mean_err_mm")]
         assert rows[(m, s, "success_rate")] > rows[("mid-range command", s, "success_rate")]
     assert len(list(tmp_path.glob("softenvs-rl-*/*.zip"))) == 4
+
+
+def test_vectorised_training_counts_commands_seeds_copies_and_records_the_curve(tmp_path):
+    """n_envs=2 worker processes: the budget counts commands over both copies, SAC takes one
+    gradient step per command, the learning curve is evaluated every 32 commands and at the
+    end, and a seed fixes the curve; the bench collects the curves and plots them."""
+    from softenvs.agents.rl.bench import RLConfig, main, plot_curves, run
+
+    targets = make_targets(ENV, 4, seed=90_000)
+    runs = []
+    for i in range(2):
+        model, path = train(ENV, "sac", 64, seed=3, logdir=tmp_path / f"s{i}", n_envs=2,
+                            curve_every=32, curve_targets=targets)
+        prov = json.loads(path.with_suffix(".json").read_text())
+        assert prov["n_envs"] == 2 and prov["robot_interactions"] == 64
+        assert [p["commands"] for p in prov["curve"]] == [32, 64]
+        learning = 64 - prov["hyperparams"]["learning_starts"]
+        assert abs(model._n_updates - learning) <= 2  # one gradient step per command
+        runs.append([p["mean"] for p in prov["curve"]])
+    assert runs[0] == runs[1]
+    model, path = train(ENV, "ppo", 64, seed=3, logdir=tmp_path / "p", n_envs=2)
+    prov = json.loads(path.with_suffix(".json").read_text())
+    assert prov["robot_interactions"] == 64 and prov["curve"] == []
+    assert prov["hyperparams"]["n_steps"] * 2 <= 64
+    with pytest.raises(ValueError, match="n_envs"):
+        train(ENV, "ppo", 64, n_envs=0, logdir=tmp_path)
+
+    curves: dict = {}
+    rows = run(RLConfig(envs=(ENV,), n_steps=32, n_targets=4, fnn_epochs=20,
+                        seed_pipelines=False, curve_points=2, logdir=str(tmp_path / "b")),
+               curves=curves)
+    assert set(curves[f"{ENV} N=32"]) == {"PPO", "SAC"}
+    assert all([p["commands"] for p in c] == [16, 32] for c in curves[f"{ENV} N=32"].values())
+    png = tmp_path / "curves.png"
+    plot_curves(curves, rows, png)
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    for bad in (["--n-envs", "0"], ["--plot", str(png)]):  # --plot needs --curve-points
+        with pytest.raises(SystemExit) as e:
+            main(bad)
+        assert e.value.code == 2

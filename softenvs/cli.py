@@ -351,12 +351,13 @@ def _fit_json(env, fit, model_file):
 
 
 def calibrate(log, env, robot, effects: dict, start_nominal, train_fraction, auto=False,
-              progress=None):
+              progress=None, ray=None):
     from .diagnose import auto_calibrate
     from .fit import fit_model
 
     if auto:
-        return auto_calibrate(log, env, robot, effects, start_nominal, train_fraction, progress)
+        return auto_calibrate(log, env, robot, effects, start_nominal, train_fraction, progress,
+                              ray=ray)
     return fit_model(log, env, robot, effects, start_nominal=start_nominal,
                      train_fraction=train_fraction, progress=progress), []
 
@@ -382,8 +383,9 @@ def cmd_calibrate(a):
             effects[n] = {}
     else:
         effects = {n: eff_model.get(n, {}) for n in _effects_arg(spec)}
-    fit, rounds = _run_with_bar("calibrating", calibrate, log, a.env, robot, effects,
-                                None, a.train_fraction, auto)
+    with _ray_session(_ray_for_calibrate(a, auto)):  # --ray: each round's candidate fits
+        fit, rounds = _run_with_bar("calibrating", calibrate, log, a.env, robot, effects,
+                                    None, a.train_fraction, auto, ray=a.ray if auto else None)
     out = save_model(a.out, a.env, fit.robot, fit.measurement, fit.effects,
                      {**_logs_provenance(a, logs, fit), "heldout_rmse_mm": fit.heldout_rmse_mm,
                       "nominal": fit.nominal, "rounds": rounds})
@@ -564,6 +566,16 @@ def report_paths(report, logs) -> list:
         seen[stem] = lg
         out.append(q)
     return out
+
+
+def _ray_for_calibrate(a, auto: bool):
+    """``a`` for _ray_session when calibrate distributes fits (--effects auto), else a note on
+    stderr that --ray has nothing to run (one fit) and None."""
+    if a.ray is not None and not auto:
+        print("softenvs: note: --ray runs the candidate fits of --effects auto; this calibration "
+              "is one fit, run here", file=sys.stderr)
+        return None
+    return a
 
 
 @contextlib.contextmanager
@@ -844,24 +856,27 @@ def generic_calibrate(a, ad):
     spec = a.effects or "none"
     rounds = []
     if spec == "auto":  # add the top-ranked effect while the held-out score falls by > 2 %
-        effects = dict(eff_model)
-        fit = _run_with_spinner("calibrating", generic.calibrate, log, ad, effects,
-                                a.train_fraction, start)
-        while True:
-            doc, _ = _run_with_spinner("diagnosing", generic.diagnose, log, ad, fit.effect_dict(),
-                                       fit.nominal, a.train_fraction)
-            if not doc["ranking"]:
-                break
-            top = doc["ranking"][0]["effect"]
-            new = _run_with_spinner(f"calibrating + {top}", generic.calibrate, log, ad,
-                                    {**effects, top: {}}, a.train_fraction, start)
-            kept = new.heldout_score < 0.98 * fit.heldout_score
-            rounds.append({"added": top, "before": fit.heldout_score,
-                           "after": new.heldout_score, "kept": bool(kept)})
-            if not kept:
-                break
-            effects[top], fit = {}, new
+        with _ray_session(a):  # --ray: each round's candidate fits
+            effects = dict(eff_model)
+            fit = _run_with_spinner("calibrating", generic.calibrate, log, ad, effects,
+                                    a.train_fraction, start)
+            while True:
+                doc, _ = _run_with_spinner("diagnosing", generic.diagnose, log, ad,
+                                           fit.effect_dict(), fit.nominal, a.train_fraction,
+                                           ray=a.ray)
+                if not doc["ranking"]:
+                    break
+                top = doc["ranking"][0]["effect"]
+                new = _run_with_spinner(f"calibrating + {top}", generic.calibrate, log, ad,
+                                        {**effects, top: {}}, a.train_fraction, start)
+                kept = new.heldout_score < 0.98 * fit.heldout_score
+                rounds.append({"added": top, "before": fit.heldout_score,
+                               "after": new.heldout_score, "kept": bool(kept)})
+                if not kept:
+                    break
+                effects[top], fit = {}, new
     else:
+        _ray_for_calibrate(a, False)  # one fit: --ray has nothing to run
         if spec.startswith("+"):  # the model's effects (from their values) plus these
             if a.model is None:
                 raise UsageError(f"{a.env}: '+effect' adds to --model's effects; give --model")
@@ -1113,6 +1128,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", required=True, help="model file to write (softenvs-model/1 YAML)")
     p.add_argument("--json", default=None, help="also write the fit (parameters with units and "
                                                "95 %% intervals, errors) as JSON here")
+    ray(p, "the candidate fits of each --effects auto round")
     force(p)
     p.set_defaults(fn=cmd_calibrate)
     p = cmd("diagnose", "which physical effect is the model missing? Fits the model, adds each "

@@ -355,7 +355,7 @@ def diagnose_steps(log: Log, env: str, robot, model_effects: dict | None = None,
 
 def auto_calibrate(log: Log, env: str, robot, effects: dict | None = None,
                    start_nominal: dict | None = None, train_fraction: float = 0.8,
-                   progress=None, min_gain: float = 0.02):
+                   progress=None, min_gain: float = 0.02, *, ray: str | None = None):
     """Add the top-ranked effect while held-out error keeps falling by more than min_gain.
 
     Returns (final FitResult, rounds: [{added, before_mm, after_mm, kept}])."""
@@ -366,7 +366,7 @@ def auto_calibrate(log: Log, env: str, robot, effects: dict | None = None,
     rounds = []
     while True:
         doc, _ = diagnose(log, env, robot, {e.name: e.to_dict() for e in fit.effects},
-                          start_nominal=fit.nominal, train_fraction=train_fraction)
+                          start_nominal=fit.nominal, train_fraction=train_fraction, ray=ray)
         if not doc["ranking"]:
             break
         top = doc["ranking"][0]["effect"]

@@ -107,9 +107,11 @@ def test_bad_ray_addresses_and_a_missing_ray_are_one_line_errors(logs, tmp_path,
                     "cannot reach a Ray cluster at 127.0.0.1:1")
     # without Ray installed (its import blocked): the extra to install
     monkeypatch.setitem(sys.modules, "ray", None)
+    _one_line_error(capsys, ["calibrate", logs[0], "--effects", "auto", "--ray", "--out",
+                             tmp_path / "m.yaml"], "pip install 'softenvs[cluster]'")
     _one_line_error(capsys, ["diagnose", logs[0], "--ray", "--json", out],
                     "pip install 'softenvs[cluster]'")
-    assert not out.exists()
+    assert not out.exists() and not (tmp_path / "m.yaml").exists()
 
 
 def _approx_equal(a, b, path=""):

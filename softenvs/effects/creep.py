@@ -40,16 +40,18 @@ class Creep(Effect):
         self._ensure(u)
         if dt <= 0:
             return
-        for i, tau in enumerate((self["tau_s"], self["tau_slow_s"])):
-            e = math.exp(-dt / float(tau))
-            self._x[i] = u + (self._x[i] - u) * e
+        x = self._x  # both arms at once: x_i <- u + (x_i - u) exp(-dt / tau_i)
+        x -= u
+        x *= ((math.exp(-dt / float(self["tau_s"])),),
+              (math.exp(-dt / float(self["tau_slow_s"])),))
+        x += u
 
     def output(self, u):
         self._ensure(u)
         a1, a2 = float(self["fraction"]), float(self["fraction_slow"])
         if a1 + a2 > 0.99:
             a2 = 0.99 - a1
-        return (1 - a1 - a2) * u + a1 * self._x[0] + a2 * self._x[1]
+        return (1 - a1 - a2) * u + np.dot((a1, a2), self._x)
 
     def state(self):
         return {"relaxing_pressure_bar": None if self._x is None else self._x.tolist()}

@@ -18,5 +18,5 @@ class Drift(Effect):
                     "fractional growth of compliance per hour", fit_start=0.0),)
 
     def update_model(self, model, p, t, base):
-        model.jnt_stiffness[:] = model.jnt_stiffness / (1.0 + float(self["softening_per_hour"])
-                                                         * t / 3600.0)
+        k = model.jnt_stiffness  # a view: divided in place
+        k /= 1.0 + float(self["softening_per_hour"]) * t / 3600.0

@@ -100,4 +100,6 @@ class Hysteresis(Effect):
         return np.array(out)
 
     def state(self):
-        return {"play_moment_bar": np.mean(self._m, axis=1).tolist()}
+        n = self.n_plays  # the mean moment of each segment's plays, in plain floats
+        return {"play_moment_bar": [[sum(p[0] for p in plays) / n, sum(p[1] for p in plays) / n]
+                                    for plays in self._m]}

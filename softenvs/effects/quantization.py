@@ -25,5 +25,7 @@ class Quantization(Effect):
 
     def on_command(self, u, t):
         step = float(self["step_bar"])
-        q = np.round(np.asarray(u, float) / step) * step
-        return np.where(np.asarray(u) < float(self["deadband_bar"]), 0.0, q)
+        u = np.asarray(u, float)
+        q = (u / step).round() * step
+        q[u < float(self["deadband_bar"])] = 0.0
+        return q

@@ -70,4 +70,5 @@ class Stiffening(Effect):
         ex = np.maximum(p - pre, 0.0) if pre > 0 else p
         ns = self.robot.n_segments
         sums = ex[:3 * ns].reshape(ns, 3).sum(axis=1)
-        model.jnt_stiffness[:] = model.jnt_stiffness * self.factor(sums)[seg]
+        k = model.jnt_stiffness  # a view: scaled in place
+        k *= self.factor(sums)[seg]

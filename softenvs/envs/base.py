@@ -132,6 +132,7 @@ class SoftRobotEnv(gym.Env):
     _normalized = False  # action_space="normalized": Box(-1, 1) mapped onto _native_bounds
     _native_bounds = None  # (low, high) float64 the normalized action maps onto
     _goal_obs = False  # observation="goal": a Dict observation (see _out)
+    _bounds_of = None  # (action space, low, high, all finite) of the last checked action
     #: length of the goal at the end of the flat observation, and how the reward measures it:
     #: "distance" (reward = -||achieved - desired||, m) or "angle" (-arccos(achieved . desired))
     goal_dim = 3
@@ -261,11 +262,19 @@ class SoftRobotEnv(gym.Env):
             raise TypeError(f"action must be a real numeric array, got {type(action).__name__} "
                             f"of dtype {a.dtype}")
         a = a.astype(float, copy=False).reshape(-1)
-        if a.shape != self.action_space.shape:
-            raise ValueError(f"action must have shape {self.action_space.shape}, got {a.shape}")
+        space = self.action_space
+        if a.shape != space.shape:
+            raise ValueError(f"action must have shape {space.shape}, got {a.shape}")
+        bounds = self._bounds_of
+        if bounds is None or bounds[0] is not space:  # per space: its bounds, finite or not
+            bounds = self._bounds_of = (space, space.low, space.high,
+                                        bool(np.isfinite(space.low).all()
+                                             and np.isfinite(space.high).all()))
+        _, lo, hi, finite = bounds
+        if finite and ((a >= lo) & (a <= hi)).all():  # within finite bounds: finite itself
+            return self._to_native(a)
         if not np.isfinite(a).all():  # array methods: a tenth of np.all's per-call cost
             raise ValueError(f"action contains NaN or inf: {a}")
-        lo, hi = self.action_space.low, self.action_space.high
         u = "(normalized)" if self._normalized else self.action_unit
         if (a < lo).any() or (a > hi).any():
             if self.invalid_action == "raise":
@@ -275,6 +284,10 @@ class SoftRobotEnv(gym.Env):
                               "(warned once per env)", stacklevel=3)
                 self._warned_clip = True
             a = np.clip(a, lo, hi)
+        return self._to_native(a)
+
+    def _to_native(self, a: np.ndarray) -> np.ndarray:
+        """A checked action (in the exposed space's bounds) in native units."""
         if self._normalized:  # affine onto the native (rig) bounds, never beyond them
             nlo, nhi = self._native_bounds
             return np.clip(nlo + (a + 1.0) * (0.5 * (nhi - nlo)), nlo, nhi)

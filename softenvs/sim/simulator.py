@@ -100,6 +100,16 @@ class Simulator:
         self._base_site = self.model.site("base_sensor").id
         self._R = self.measurement.rotation()
         self._t0 = np.asarray(self.measurement.translation_m, float)
+        self._stateful = [e for e in self.effects if type(e).state is not Effect.state]
+        self._fixed_base = None  # (M, c, Rt): the base sensor's frame when it cannot move
+        m = self.model
+        if m.body_weldid[m.site_bodyid[self._base_site]] == 0:  # welded to the world
+            d0 = mujoco.MjData(m)
+            mujoco.mj_kinematics(m, d0)
+            Rb = d0.site_xmat[self._base_site].reshape(3, 3).copy()
+            M = Rb @ self._R.T  # p -> (p - pb) @ Rb @ R^T + t0, rotations R Rb^T X
+            self._fixed_base = (M, self._t0 - d0.site_xpos[self._base_site] @ M,
+                                self._R @ Rb.T)
         self.reset()
 
     # ------------------------------------------------------------------ state
@@ -123,6 +133,7 @@ class Simulator:
         for e in self._on_apply:
             v = e.on_apply(v)
         self.applied = v
+        self._eff = None  # effective() changes with the applied pressures and with time
 
     def command(self, u) -> None:
         """Send commanded pressures (bar) at the current time."""
@@ -150,12 +161,18 @@ class Simulator:
         if dt > 0:
             for e in self._lti:
                 e.advance(self.applied, dt)
+            self._eff = None
 
     def effective(self) -> np.ndarray:
-        """Generalised chamber pressures (bar) the actuators see now."""
-        v = self.applied
-        for e in self._lti:
-            v = e.output(v)
+        """Generalised chamber pressures (bar) the actuators see now (computed once per change
+        of the applied pressures or of time: the solve and ``info`` ask for it at one instant;
+        do not edit the returned array)."""
+        v = self._eff
+        if v is None:
+            v = self.applied
+            for e in self._lti:
+                v = e.output(v)
+            self._eff = v
         return v
 
     def _update_plant(self) -> None:
@@ -198,6 +215,10 @@ class Simulator:
         """Noise-free tip positions (n_tips, 3) m and rotation matrices (n_tips, 3, 3) in the
         base sensor frame (mounting applied), from the current data."""
         d = self.data
+        if self._fixed_base is not None:  # the same map, its constant part taken once
+            M, c, Rt = self._fixed_base
+            return (d.site_xpos[self.tip_sites] @ M + c,
+                    Rt @ d.site_xmat[self.tip_sites].reshape(-1, 3, 3))
         Rb = d.site_xmat[self._base_site].reshape(3, 3)
         pb = d.site_xpos[self._base_site]
         p_r = (d.site_xpos[self.tip_sites] - pb) @ Rb  # rows: Rb.T @ (p - pb)
@@ -221,7 +242,7 @@ class Simulator:
 
     def effect_states(self) -> dict:
         out = {}
-        for e in self.effects:
+        for e in self._stateful:  # effects with a state() of their own, in signal-path order
             s = e.state()
             if s:
                 out[e.name] = s

@@ -73,17 +73,19 @@ def test_bang_bang_commands_from_rest_and_in_sequence_reach_stable_equilibria():
 
 
 def test_load_continuation_reaches_the_direct_solution():
-    """With too few Newton steps for the jump from rest (a direct solve takes 16), the solver
-    ramps the load in sub-steps from the last equilibrium and lands on the direct solve's
-    equilibrium."""
+    """With too few Newton steps for the jump from rest (one fewer than the direct solve
+    takes), the solver ramps the load in sub-steps from the last equilibrium and lands on the
+    direct solve's equilibrium."""
     ref = _make()
     ref.reset(seed=0)
     ref.step(REPORTED)
     q_ref = ref.sim.q.copy()
+    direct = ref.sim.solver.iterations
+    assert direct > 1
 
     env = _make()
     env.reset(seed=0)
-    env.sim.solver.max_iter = 12
+    env.sim.solver.max_iter = direct - 1
     env.step(REPORTED)
     s = env.sim.solver
     assert s.substeps > 1

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import mujoco
 import numpy as np
 from gymnasium import spaces
@@ -163,16 +165,19 @@ class SoftPneumaticEnv(SoftRobotEnv):
         pos, rot = self.sim.tip_poses()
         if noisy and self.noise and self.sim.measurement.noise_m > 0:
             pos = pos + self.sim.rng.normal(0.0, self.sim.measurement.noise_m, pos.shape)
-        parts = []
-        for i in range(len(pos)):
-            q = np.zeros(4)
-            mujoco.mju_mat2Quat(q, rot[i].reshape(-1))
-            parts += [pos[i], q]
+        n = len(pos)
+        obs = np.empty(7 * n + 3)
+        tips = obs[:7 * n].reshape(n, 7)  # a view: (position, quaternion) per tip
+        tips[:, :3] = pos
+        for i in range(n):
+            mujoco.mju_mat2Quat(tips[i, 3:], rot[i].reshape(-1))
+        obs[7 * n:] = self.goal
         self._last_pos = pos
-        return np.concatenate(parts + [self.goal])
+        return obs
 
     def _reward(self):
-        dist = float(np.linalg.norm(self._last_pos[-1] - self.goal))
+        e = self._last_pos[-1] - self.goal
+        dist = math.sqrt(e @ e)  # what np.linalg.norm computes for a vector
         return -dist, {"reward_distance": -dist, "is_success": dist < self.success_tolerance}
 
     def reset(self, *, seed=None, options=None):

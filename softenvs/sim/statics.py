@@ -234,7 +234,7 @@ class StaticSolver:
         if r is None:
             r = self._res(q, c)
         w, tol, n_conv, n_far = self._w, self.tol, self._n_conv, self._n_far
-        nr = np.dot(r * r, w)  # squared energy norm
+        nr = (r * r) @ w  # squared energy norm
         if nr < n_conv or (nr < n_far and abs(r).max() < tol):
             return q
         lu = None
@@ -254,15 +254,15 @@ class StaticSolver:
             else:
                 dq = lapack.dgetrs(lu, piv, r)[0]
                 for j in range(len(steps) - 1):
-                    dq += steps[j + 1] * (np.dot(steps[j], dq) / sq[j])
+                    dq += steps[j + 1] * ((steps[j] @ dq) / sq[j])
                 if steps:
-                    dq /= 1.0 - np.dot(steps[-1], dq) / sq[-1]
+                    dq /= 1.0 - (steps[-1] @ dq) / sq[-1]
                 fresh = False
             a = 1.0
             while True:
                 q1 = q + dq if a == 1.0 else q + a * dq
                 r1 = self._res(q1, c)
-                n1 = np.dot(r1 * r1, w)
+                n1 = (r1 * r1) @ w
                 if n1 < n_conv or (n1 < n_far and abs(r1).max() < tol):
                     return q1  # data holds its kinematics (the last residual)
                 ok = n1 <= (1.0 - 1e-4 * a) ** 2 * nr  # Armijo on |r|_K
@@ -279,7 +279,7 @@ class StaticSolver:
                 lu = None  # a shortened or slow step: re-linearise at the new pose
             else:
                 steps.append(dq)
-                sq.append(np.dot(dq, dq))
+                sq.append(dq @ dq)
             q, r, nr = q1, r1, n1
         return None
 

@@ -12,4 +12,13 @@ __version__ = "0.1.0"
 
 register_envs()
 
-__all__ = ["ENVS", "register_envs", "__version__"]
+
+def load_plugin(source):
+    """Load a plugin effect file (``.py`` path) or module; returns the Effect classes it
+    registered (softenvs.plugins)."""
+    from .plugins import load_plugin as _load
+
+    return _load(source)
+
+
+__all__ = ["ENVS", "register_envs", "load_plugin", "__version__"]

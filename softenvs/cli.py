@@ -498,7 +498,10 @@ def next_step(doc: dict, log_path, env: str, model=None) -> str:
         return ("no effect in the library explains the residual (see the verdict); write the "
                 "missing effect, or split the log where the verdict finds a change point")
     names = v.get("effects") or [doc["ranking"][0]["effect"]]
-    return base + " --effects +" + ",".join(names) + " --out model.yaml"
+    from .plugins import loaded_sources
+
+    plugins = "".join(f" --plugin {s}" for s in loaded_sources())  # what the effects need
+    return base + plugins + " --effects +" + ",".join(names) + " --out model.yaml"
 
 
 def _checks_table(checks: dict) -> str:
@@ -1044,9 +1047,15 @@ def build_parser() -> argparse.ArgumentParser:
         p.add_argument("--model", default=None,
                        help="model file from 'softenvs calibrate' (YAML); default: the nominal "
                             "robot")
+        plugin(p)
         if log:
             allow_out_of_range(p)
             period(p)
+
+    def plugin(p):
+        p.add_argument("--plugin", action="append", default=None, metavar="FILE_OR_MODULE",
+                       help="load your own effects from this Python file or module (an Effect "
+                            "subclass with @register; README 'Your own effect'); repeatable")
 
     def period(p):
         p.add_argument("--period", default=None, metavar="S",
@@ -1159,6 +1168,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--commands", type=int, default=DEMO_COMMANDS,
                    help="commands in the synthesised log")
     p.add_argument("--seed", type=int, default=0, help="random seed of the synthesised log")
+    plugin(p)
     allow_out_of_range(p)
     period(p)
     force(p)
@@ -1272,6 +1282,10 @@ def _main(argv=None) -> int:
         return int(e.code or 0)
     try:
         _preflight(a)  # every output checked before any work
+        if getattr(a, "plugin", None):  # the user's own effects, before any name is looked up
+            from .plugins import load_plugins
+
+            load_plugins(a.plugin)
         _period_arg(a)
         resolve_env(a)
         ad = _generic_adapter(a.env) if hasattr(a, "env") and a.cmd != "list" else None

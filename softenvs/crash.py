@@ -30,6 +30,9 @@ def _expected_types() -> tuple[type[BaseException], ...]:
         types.append(yaml.YAMLError)
     except ImportError:  # pragma: no cover - yaml is a core dependency
         pass
+    from .effects.base import PluginError  # a plugin the user named that fails: their input
+
+    types.append(PluginError)
     return tuple(types)
 
 

@@ -22,33 +22,20 @@
 from __future__ import annotations
 
 import time
+from dataclasses import dataclass
 
 import numpy as np
 
 from . import verdict
-from .effects import REGISTRY
+from .effects import REGISTRY, registry_for
 from .fit import Calibrator, FitResult, noise_floor_mm, rmse, start_from
 from .logs import Log
 from .parallel import drive, map_keyed, map_unordered
 
-SIGNATURE_TEXT = {
-    "hysteresis": "residual follows the direction the command was approached from "
-                  "(loading vs. unloading)",
-    "crosstalk": "each tip's residual correlates with the other segment's bending command",
-    "creep": "residual decays within each hold, scaled by the size of the last step",
-    "drift": "residual trends with elapsed time rather than with the command",
-    "delay": "residual is concentrated on the first sample after a change and looks like the "
-             "previous command's response",
-    "stiffening": "residual grows nonlinearly with command magnitude, the same in every direction",
-    "asymmetry": "residual depends on which chamber is active",
-    "payload": "residual along gravity that scales with the lever arm at the distal tip",
-    "quantization": "residual is periodic in the command with a regulator quantum / dead band",
-}
-
-
 def candidates_for(robot) -> list[str]:
-    return [n for n, c in REGISTRY.items() if robot.kind in c.robots
-            and (n != "crosstalk" or robot.n_segments > 1)]
+    """The effects diagnose can try on ``robot``: its kind's registry (built-in and plugin
+    effects), less those the robot cannot carry (``Effect.requires``)."""
+    return [n for n, c in registry_for(robot.kind).items() if c.requires(robot)]
 
 
 def moments(u: np.ndarray, robot) -> np.ndarray:
@@ -57,36 +44,38 @@ def moments(u: np.ndarray, robot) -> np.ndarray:
                      for s in range(robot.n_segments)], axis=1)
 
 
-def _features(log: Log, robot) -> dict[str, np.ndarray]:
-    u = log.u
-    N = len(log)
-    m = moments(u, robot).reshape(N, -1)
-    idx = log.command_index()
-    since = log.samples_since_change()
-    starts = np.r_[0, np.nonzero(np.diff(idx))[0] + 1]
-    prev = np.zeros_like(u)
-    for a, b in zip(starts[1:], np.r_[starts[2:], N]):
-        prev[a:b] = u[a - 1]
-    m_prev = moments(prev, robot).reshape(N, -1)
-    step = m - m_prev
-    dirn = step / np.maximum(np.linalg.norm(step, axis=1, keepdims=True), 1e-9)
-    dt = np.median(np.diff(log.t)) if N > 1 else 0.5
-    F = {
-        "hysteresis": dirn,
-        "creep": np.column_stack([step * np.exp(-since * dt / tau)[:, None]
-                                  for tau in (0.3, 1.0, 3.0)]),
-        "drift": np.column_stack([log.t, log.t[:, None] * m]),
-        "delay": step * (since == 0)[:, None],
-        "stiffening": m * np.abs(u).reshape(N, robot.n_segments, 3).sum(axis=2).repeat(2, 1),
-        "asymmetry": u,
-        "payload": np.column_stack([m, np.abs(m)]),
-        "quantization": np.column_stack(
-            [f(2 * np.pi * u / q) for q in (0.05, 0.1, 0.2) for f in (np.sin, np.cos)]
-            + [((u > 0) & (u < 0.15)).astype(float)]),
-    }
-    if robot.n_segments > 1:
-        F["crosstalk"] = m  # each tip regressed on both segments' commands, own one removed below
-    return F
+@dataclass
+class SignatureView:
+    """What an effect's ``signature`` builds its regressor from: a log's commands and timing.
+
+    u (N, nu) commands (bar); t (N,) s; dt median sample period (s); since (N,) samples since
+    the command changed; moments (N, 2 n_seg) bending moments sum_j p_j d_j (bar); step (N,
+    2 n_seg) the last change of the moments; direction: step normalised per row; n_segments."""
+
+    u: np.ndarray
+    t: np.ndarray
+    dt: float
+    since: np.ndarray
+    moments: np.ndarray
+    step: np.ndarray
+    direction: np.ndarray
+    n_segments: int
+
+    @classmethod
+    def of(cls, log: Log, robot) -> "SignatureView":
+        u = log.u
+        N = len(log)
+        m = moments(u, robot).reshape(N, -1)
+        idx = log.command_index()
+        starts = np.r_[0, np.nonzero(np.diff(idx))[0] + 1]
+        prev = np.zeros_like(u)
+        for a, b in zip(starts[1:], np.r_[starts[2:], N]):
+            prev[a:b] = u[a - 1]
+        step = m - moments(prev, robot).reshape(N, -1)
+        dirn = step / np.maximum(np.linalg.norm(step, axis=1, keepdims=True), 1e-9)
+        dt = np.median(np.diff(log.t)) if N > 1 else 0.5
+        return cls(u, log.t, float(dt), log.samples_since_change(), m, step, dirn,
+                   robot.n_segments)
 
 
 def _explained(res: np.ndarray, X: np.ndarray, base: np.ndarray | None = None) -> float:
@@ -104,20 +93,79 @@ def _explained(res: np.ndarray, X: np.ndarray, base: np.ndarray | None = None) -
     return max(0.0, (b - x) / tot)
 
 
-def signatures(log: Log, robot, residual: np.ndarray, mask: np.ndarray) -> dict[str, float]:
-    """Residual variance share explained by each candidate's regressor (training samples)."""
-    F = _features(log, robot)
+#: relative size (of the parameter's range) of the step the generic signature takes
+RESPONSE_STEP = 0.05
+
+
+def response_signature(cls, log: Log, base: FitResult, mask: np.ndarray) -> float:
+    """Generic residual signature of an effect that brings none (``Effect.signature`` None):
+    the share of the baseline residual's variance (training samples) that a linear combination
+    of the effect's own first-order responses explains. One response per fitted parameter
+    element: the replayed tip positions with the effect added to the baseline model at its fit
+    start, that element moved by ``RESPONSE_STEP`` of its range, minus those of the baseline
+    (measurement frame, mm); one amplitude per response over every channel (the response is a
+    whole-trajectory pattern), channel means removed. Model-based, unlike the log-only built-in
+    signatures: it asks whether the residual looks like what this effect can produce."""
+    from .replay import replay_static
+    from .sim.simulator import Simulator
+
+    robot = base.robot
+    proto = cls(robot)
+    start = {}
+    for p in cls.params:
+        v = p.fit_start if p.fit_start is not None else p.default
+        start[p.name] = p.array(v, proto.values[p.name].shape)
+    R = base.measurement.rotation()
+    t0 = np.asarray(base.measurement.translation_m, float) * 1e3
+
+    def replayed(effect):
+        sim = Simulator(robot, [type(e)(robot, **e.to_dict()) for e in base.effects]
+                        + ([effect] if effect is not None else []))
+        pos, _ = replay_static(sim, log.t, log.u, base.equilibria)
+        return pos @ R.T + t0
+
+    ref = replayed(cls(robot, **start))
+    cols = []
+    for p in cls.params:
+        if not p.fit or p.grid is not None:
+            continue
+        for j in range(start[p.name].size):
+            v = {k: np.array(a, float) for k, a in start.items()}
+            h = RESPONSE_STEP * (p.hi - p.lo)
+            flat = v[p.name].reshape(-1)
+            flat[j] = flat[j] + h if flat[j] + h <= p.hi else flat[j] - h
+            v[p.name] = flat.reshape(start[p.name].shape)
+            cols.append((replayed(cls(robot, **v)) - ref)[mask].reshape(int(mask.sum()), -1))
+    res = base.residual(log)[mask].reshape(int(mask.sum()), -1)
+    res = res - res.mean(axis=0)
+    tot = float(np.sum(res**2))
+    if not cols or tot <= 0:
+        return 0.0
+    A = np.column_stack([(c - c.mean(axis=0)).ravel() for c in cols])
+    coef, *_ = np.linalg.lstsq(A, res.ravel(), rcond=None)
+    return max(0.0, 1.0 - float(np.sum((res.ravel() - A @ coef) ** 2)) / tot)
+
+
+def signatures(log: Log, robot, residual: np.ndarray, mask: np.ndarray,
+               base: FitResult | None = None, names: list | None = None) -> dict[str, float]:
+    """Residual variance share explained by each candidate's regressor (training samples):
+    ``Effect.signature`` on the log (``signature_beyond``: "own_commands" counts only what it
+    explains beyond a linear gain on the commands' moments, "minus_own_commands" its share less
+    theirs), else ``response_signature`` (needs ``base``, the baseline fit; 0 without)."""
+    view = SignatureView.of(log, robot)
     res = residual[mask].reshape(int(mask.sum()), -1)
-    m_own = moments(log.u, robot).reshape(len(log), -1)[mask]
+    m_own = view.moments[mask]
     out = {}
-    for name, X in F.items():
-        X = X[mask]
-        if name == "crosstalk":
-            # beyond what a linear gain on the own commands explains
-            out[name] = _explained(res, X, base=None) - _explained(res, m_own, None) \
-                if robot.n_segments > 1 else 0.0
-            out[name] = max(out[name], 0.0)
-        elif name in ("asymmetry", "stiffening", "payload"):
+    for name in (names if names is not None else candidates_for(robot)):
+        cls = registry_for(robot.kind)[name]
+        X = cls.signature(view)
+        if X is None:
+            out[name] = response_signature(cls, log, base, mask) if base is not None else 0.0
+            continue
+        X = np.asarray(X, float)[mask]
+        if cls.signature_beyond == "minus_own_commands":
+            out[name] = max(_explained(res, X, base=None) - _explained(res, m_own, None), 0.0)
+        elif cls.signature_beyond == "own_commands":
             out[name] = _explained(res, X, base=m_own)
         else:
             out[name] = _explained(res, X)
@@ -190,7 +238,10 @@ CANDIDATE_FTOL = 1e-5
 
 
 def _fit_candidate(args):
-    log, env, robot, base_kw, name, train_fraction, warm = args
+    log, env, robot, base_kw, name, train_fraction, warm, plugin_sources = args
+    from .plugins import ensure_loaded
+
+    ensure_loaded(plugin_sources)  # a worker process starts without the caller's plugins
     eff = dict(base_kw["effects"])
     eff[name] = {}
     cal = Calibrator(log, env, robot, eff, start_nominal=base_kw["start_nominal"],
@@ -286,14 +337,17 @@ def diagnose_steps(log: Log, env: str, robot, model_effects: dict | None = None,
     base = Calibrator(log, env, robot, model_effects or {}, start_nominal=start_nominal,
                       train_fraction=train_fraction).fit()
     res = base.residual(log)
-    sig = signatures(log, robot, res, base.train)
+    sig = signatures(log, robot, res, base.train, base)
     screened = []
     if screen is not None and 0 < screen < len(cands):
         order = sorted(cands, key=lambda n: -sig.get(n, 0.0))
         cands, screened = [n for n in cands if n in order[:screen]], order[screen:]
     base_kw = start_from(base)
     # each candidate's replays start their solves at the baseline's equilibria
-    jobs = [(log, env, robot, base_kw, n, train_fraction, base.equilibria) for n in cands]
+    from .plugins import loaded_sources
+
+    jobs = [(log, env, robot, base_kw, n, train_fraction, base.equilibria, loaded_sources())
+            for n in cands]
     fits = {}
 
     def collect(it):
@@ -315,7 +369,7 @@ def diagnose_steps(log: Log, env: str, robot, model_effects: dict | None = None,
         balanced[n] = balanced_improvement(base, f, log, classes)
         ranking.append({"effect": n, "heldout_rmse_mm": round(f.heldout_rmse_mm, 4),
                         "improvement": round(imp, 4),
-                        "evidence": f"{SIGNATURE_TEXT[n]}: this signature explains "
+                        "evidence": f"{REGISTRY[n].description()}: this signature explains "
                                     f"{100 * sig.get(n, 0):.0f} % of the baseline residual "
                                     f"variance; adding it moves held-out error {b:.3f} -> "
                                     f"{f.heldout_rmse_mm:.3f} mm (class-balanced score "

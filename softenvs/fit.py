@@ -31,12 +31,13 @@ from __future__ import annotations
 import contextlib
 import ctypes
 import itertools
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.optimize import least_squares
 
-from .effects import REGISTRY, Effect
+from .effects import REGISTRY, Effect, registry_for
 from .logs import Log
 from .replay import replay_static
 from .robots.pneumatic import spec as pspec
@@ -46,12 +47,31 @@ from .sim.simulator import Measurement, Simulator
 # equilibria, and finite differences of step 1e-3 then agree with cold solves to ~1e-5
 FIT_TOL = 1e-11
 
-# non-smooth parameters searched on a grid before the smooth ones are fitted
-GRIDS = {
-    ("delay", "delay_s"): [round(0.05 * i, 2) for i in range(21)],
-    ("quantization", "step_bar"): [round(0.01 * i, 2) for i in range(1, 31)],
-    ("quantization", "deadband_bar"): [round(0.01 * i, 2) for i in range(21)],
-}
+class _Grids(Mapping):
+    """{(effect, param): [values]} of the flagship's non-smooth parameters, searched on a grid
+    before the smooth ones are fitted: every ``Param.grid`` of the registry's effects (read
+    live, so a plugin's grids are here too), in registry then declaration order."""
+
+    _cache: tuple = ((), {})
+
+    def _items(self):
+        reg = tuple(registry_for("pneumatic").items())  # cheap: a fit asks per evaluation
+        if reg != self._cache[0]:
+            self._cache = (reg, {(n, p.name): list(p.grid) for n, c in reg for p in c.params
+                                 if p.grid is not None})
+        return self._cache[1]
+
+    def __getitem__(self, key):
+        return self._items()[key]
+
+    def __iter__(self):
+        return iter(self._items())
+
+    def __len__(self):
+        return len(self._items())
+
+
+GRIDS = _Grids()
 
 
 @dataclass

@@ -70,9 +70,43 @@ def save_model(path, env_id: str, robot, measurement, effects, provenance: dict 
         "provenance": _plain({"created": datetime.datetime.now(datetime.timezone.utc)
                               .isoformat(timespec="seconds"), **(provenance or {})}),
     }
+    _record_plugins(doc, effects)
     from .outputs import write_text
 
     return write_text(path, yaml.safe_dump(doc, sort_keys=False))
+
+
+def _record_plugins(doc: dict, effects) -> None:
+    """``plugins: {effect: {origin, plugin}}`` for the effects a plugin brought (softenvs.plugins):
+    where each came from, so that loading the file without it can name the --plugin to pass."""
+    from .plugins import model_file_plugins
+
+    rec = model_file_plugins(effects)
+    if rec:
+        doc["plugins"] = _plain(rec)
+
+
+def check_plugins(doc: dict, where: str) -> None:
+    """Every effect of the file that a plugin brought is registered now; one-line ValueError
+    naming the effect and the --plugin to pass otherwise. Imports nothing (the file's recorded
+    origin is only quoted)."""
+    from .effects.base import registry_for
+    from .registration import ENVS
+
+    rec = doc.get("plugins") or {}
+    if not isinstance(rec, dict):
+        raise ValueError(f"{where}: 'plugins' must be a mapping, got {type(rec).__name__}")
+    kind = getattr(ENVS[doc["env"]], "effect_kind", None)
+    known = registry_for(kind) if kind else {}
+    for name in doc["effects"]:
+        if name in known or name not in rec:
+            continue
+        r = rec[name] if isinstance(rec[name], dict) else {}
+        arg, origin = r.get("plugin"), r.get("origin", "?")
+        how = (f"pass --plugin {arg} (Python: softenvs.load_plugin({str(arg)!r}))" if arg else
+               f"install the distribution that provides it ({origin})")
+        raise ValueError(f"{where}: effect {name!r} comes from the plugin {origin}, which is not "
+                         f"loaded; {how}")
 
 
 def save_loop_model(path, env_id: str, nominal: dict, effects, provenance: dict | None = None):
@@ -85,6 +119,7 @@ def save_loop_model(path, env_id: str, nominal: dict, effects, provenance: dict 
         "provenance": _plain({"created": datetime.datetime.now(datetime.timezone.utc)
                               .isoformat(timespec="seconds"), **(provenance or {})}),
     }
+    _record_plugins(doc, effects)
     from .outputs import write_text
 
     Path(path).parent.mkdir(parents=True, exist_ok=True)
@@ -160,6 +195,7 @@ def validate_model(doc: dict, path) -> None:
         if params is not None and not isinstance(params, dict):
             raise ValueError(f"{where}: effects.{name}: parameters must be a mapping, got "
                              f"{params!r}")
+    check_plugins(doc, where)
     if is_loop_model(doc):  # nominal values against the adapter's bounds: loop.model.read
         return
     from .envs.base import parse_effects

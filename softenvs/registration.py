@@ -40,6 +40,10 @@ class Robot:
     rig_kind: str | None = None
     rl_task: Mapping[str, Any] | None = None
     max_episode_steps: int = 50
+    #: the robot kind (RobotSpec.kind) of its effects and the package holding them, one module
+    #: per effect, imported on the kind's first registry lookup (softenvs.effects.base)
+    effect_kind: str | None = None
+    effect_package: str | None = None
 
     def __post_init__(self):
         object.__setattr__(self, "kwargs", MappingProxyType(dict(self.kwargs)))
@@ -57,29 +61,36 @@ class Robot:
 
 
 _PNEU = "softenvs.robots.pneumatic.env:SoftPneumaticEnv"
+_PNEU_EFFECTS = {"effect_kind": "pneumatic", "effect_package": "softenvs.effects"}
 _HW_REGULATOR = "softenvs.hw.backend:HardwareBackend"
 
 ENVS: dict[str, Robot] = {
     "SoftPneumatic2Seg-v0": Robot(_PNEU, {"n_segments": 2}, hardware=_HW_REGULATOR, rig_kind="regulator",
-                                  rl_task={"achieved": "pos:7:10", "goal": (14, 17)}),  # distal tip
+                                  rl_task={"achieved": "pos:7:10", "goal": (14, 17)},  # distal tip
+                                  **_PNEU_EFFECTS),
     "SoftPneumatic1Seg-v0": Robot(_PNEU, {"n_segments": 1}, hardware=_HW_REGULATOR, rig_kind="regulator",
-                                  rl_task={"achieved": "pos:0:3", "goal": (7, 10)}),
+                                  rl_task={"achieved": "pos:0:3", "goal": (7, 10)}, **_PNEU_EFFECTS),
     "PaulSegment-v0": Robot("softenvs.robots.paul_segment.env:PaulSegmentEnv",
                             loop="softenvs.robots.paul_segment.loop:PaulAdapter",
                             hardware="softenvs.hw.paul:PaulHardwareBackend", rig_kind="paul",
-                            rl_task={"achieved": "pos:3:6", "goal": (6, 9), "ik_low": 0.0}),
+                            rl_task={"achieved": "pos:3:6", "goal": (6, 9), "ik_low": 0.0},
+                            effect_kind="paul",
+                            effect_package="softenvs.robots.paul_segment.effects"),
     "FiberSPA-v0": Robot("softenvs.robots.fiber_spa.env:FiberSPAEnv", hardware=_HW_REGULATOR,
                          rig_kind="regulator",
                          rl_task={"achieved": "axis:3", "goal": (7, 10), "error_key": "reward_angle",
-                                  "unit": "deg"}),
+                                  "unit": "deg"}, **_PNEU_EFFECTS),
     "TrunkArm-v0": Robot("softenvs.robots.trunk_arm.env:TrunkArmEnv",
                          loop="softenvs.robots.trunk_arm.loop:TrunkAdapter",
                          hardware="softenvs.hw.trunk:TrunkHardwareBackend", rig_kind="trunk",
-                         rl_task={"achieved": "pos:14:17", "goal": (33, 36)}),  # end of segment 3
+                         rl_task={"achieved": "pos:14:17", "goal": (33, 36)},  # end of segment 3
+                         effect_kind="trunk", effect_package="softenvs.robots.trunk_arm.effects"),
     "ScissorDTPM-v0": Robot("softenvs.robots.scissor_dtpm.env:ScissorDTPMEnv",
                             loop="softenvs.robots.scissor_dtpm.loop:DtpmAdapter",
                             hardware="softenvs.hw.dtpm:DtpmHardwareBackend", rig_kind="dtpm",
-                            rl_task={"achieved": "pos:0:2", "goal": (5, 7)}),  # platform midpoint
+                            rl_task={"achieved": "pos:0:2", "goal": (5, 7)},  # platform midpoint
+                            effect_kind="dtpm",
+                            effect_package="softenvs.robots.scissor_dtpm.effects"),
 }
 
 

@@ -24,6 +24,14 @@ class Asymmetry(Effect):
               "rotation of each chamber about the segment axis", fit_start=[0.0, 0.0, 0.0]),
     )
 
+    signature_text = "residual depends on which chamber is active"
+    signature_beyond = "own_commands"
+
+    @classmethod
+    def signature(cls, view):
+        """Each chamber's pressure on its own."""
+        return view.u
+
     def param_shape(self, p):
         return (self.robot.n_chambers,)
 

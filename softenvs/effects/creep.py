@@ -29,6 +29,14 @@ class Creep(Effect):
         Param("tau_slow_s", "s", 3.0, 0.1, 60.0, "slow relaxation time constant", fit_start=3.0),
     )
 
+    signature_text = "residual decays within each hold, scaled by the size of the last step"
+
+    @classmethod
+    def signature(cls, view):
+        """The last moment step decaying over 0.3, 1 and 3 s since it."""
+        return np.column_stack([view.step * np.exp(-view.since * view.dt / tau)[:, None]
+                                for tau in (0.3, 1.0, 3.0)])
+
     def reset(self, rng):
         self._x = None
 

@@ -32,6 +32,19 @@ class Crosstalk(Effect):
               "segment", fit_start=[0.0, 0.0]),
     )
 
+    signature_text = "each tip's residual correlates with the other segment's bending command"
+    # regressed on both segments' moments, less what the same moments explain as own commands
+    signature_beyond = "minus_own_commands"
+
+    @classmethod
+    def requires(cls, robot):
+        return getattr(robot, "n_segments", 2) > 1
+
+    @classmethod
+    def signature(cls, view):
+        """Every segment's bending moment."""
+        return view.moments
+
     def edit_model(self, opts, robot):
         if robot.n_segments < 2:
             raise ValueError("crosstalk needs at least two segments")

@@ -13,7 +13,15 @@ from .base import Effect, Param, register
 @register
 class Delay(Effect):
     name = "delay"
-    params = (Param("delay_s", "s", 0.5, 0.0, 5.0, "transport delay", fit_start=0.25),)
+    params = (Param("delay_s", "s", 0.5, 0.0, 5.0, "transport delay", fit_start=0.25,
+                    grid=tuple(round(0.05 * i, 2) for i in range(21))),)
+    signature_text = ("residual is concentrated on the first sample after a change and looks "
+                      "like the previous command's response")
+
+    @classmethod
+    def signature(cls, view):
+        """The moment step on the first sample after each change, zero elsewhere."""
+        return view.step * (view.since == 0)[:, None]
 
     def delay_s(self):
         return float(self["delay_s"])

@@ -8,7 +8,9 @@ response over 40 test rounds.
 
 from __future__ import annotations
 
-from .base import Effect, Param, register
+import numpy as np
+
+from .base import HOOK_STAGES, Effect, Param, register
 
 
 @register
@@ -16,6 +18,14 @@ class Drift(Effect):
     name = "drift"
     params = (Param("softening_per_hour", "1/h", 0.3, -0.5, 5.0,
                     "fractional growth of compliance per hour", fit_start=0.0),)
+    # after stiffening: the softening scales whatever stiffness the pressure has set
+    stage = HOOK_STAGES["update_model"] + 1
+    signature_text = "residual trends with elapsed time rather than with the command"
+
+    @classmethod
+    def signature(cls, view):
+        """Elapsed time, alone and times each bending moment."""
+        return np.column_stack([view.t, view.t[:, None] * view.moments])
 
     def update_model(self, model, p, t, base):
         k = model.jnt_stiffness  # a view: divided in place

@@ -49,6 +49,13 @@ class Hysteresis(Effect):
               fit=False),
     )
     n_plays = 4
+    signature_text = ("residual follows the direction the command was approached from "
+                      "(loading vs. unloading)")
+
+    @classmethod
+    def signature(cls, view):
+        """Unit direction of the last bending-moment step, per segment."""
+        return view.direction
 
     def param_shape(self, p):
         ns = self.robot.n_segments

@@ -6,6 +6,8 @@ the lever arm, more at the distal than at the proximal tip.
 
 from __future__ import annotations
 
+import numpy as np
+
 from .base import Effect, Param, register
 
 
@@ -15,6 +17,13 @@ class Payload(Effect):
     # a tip weight trades against stiffness, lengths and the connector lever: refit them all
     refit_nominal = None
     params = (Param("mass_kg", "kg", 0.010, 0.0, 0.2, "tip mass", fit_start=0.002),)
+    signature_text = "residual along gravity that scales with the lever arm at the distal tip"
+    signature_beyond = "own_commands"
+
+    @classmethod
+    def signature(cls, view):
+        """The moments and their magnitudes (sag grows with the lever either way)."""
+        return np.column_stack([view.moments, np.abs(view.moments)])
 
     def edit_model(self, opts, robot):
         opts.payload_mass += float(self["mass_kg"])

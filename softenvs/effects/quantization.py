@@ -18,10 +18,21 @@ from .base import Effect, Param, register
 class Quantization(Effect):
     name = "quantization"
     params = (
-        Param("step_bar", "bar", 0.1, 1e-4, 1.0, "regulator resolution", fit=False),
+        Param("step_bar", "bar", 0.1, 1e-4, 1.0, "regulator resolution", fit=False,
+              grid=tuple(round(0.01 * i, 2) for i in range(1, 31))),
         Param("deadband_bar", "bar", 0.08, 0.0, 0.5, "pressure below which the regulator "
-              "outputs zero", fit_start=0.02),
+              "outputs zero", fit_start=0.02, grid=tuple(round(0.01 * i, 2) for i in range(21))),
     )
+    signature_text = "residual is periodic in the command with a regulator quantum / dead band"
+
+    @classmethod
+    def signature(cls, view):
+        """sin and cos of each pressure over quanta of 0.05, 0.1 and 0.2 bar, and the band
+        below 0.15 bar."""
+        u = view.u
+        return np.column_stack(
+            [f(2 * np.pi * u / q) for q in (0.05, 0.1, 0.2) for f in (np.sin, np.cos)]
+            + [((u > 0) & (u < 0.15)).astype(float)])
 
     def on_command(self, u, t):
         step = float(self["step_bar"])

@@ -51,6 +51,16 @@ class Stiffening(Effect):
                     "secant stiffness K/K0 at knots equally spaced over [0, shape_top_bar]",
                     fit=False))
 
+    signature_text = ("residual grows nonlinearly with command magnitude, the same in every "
+                      "direction")
+    signature_beyond = "own_commands"
+
+    @classmethod
+    def signature(cls, view):
+        """Each moment times its segment's summed chamber pressure."""
+        N, ns = len(view.u), view.n_segments
+        return view.moments * np.abs(view.u).reshape(N, ns, 3).sum(axis=2).repeat(2, 1)
+
     def param_shape(self, p):
         if p.name == "beta_per_bar":
             return (self.robot.n_segments,)

@@ -50,9 +50,7 @@ def parse_effects(effects, robot) -> list[Effect]:
     if isinstance(effects, str):
         if effects == "all":
             reg = registry_for(robot.kind)
-            names = [n for n in reg
-                     if n != "crosstalk" or getattr(robot, "n_segments", 2) > 1]
-            return [reg[n](robot) for n in names]
+            return [c(robot) for c in reg.values() if c.requires(robot)]
         effects = [effects]
     if isinstance(effects, dict):
         out = []

@@ -26,7 +26,7 @@ through the whole log, in order).
 
 Parameters. The adapter's nominal parameters (always fitted) and every effect parameter with
 ``Param.fit`` True (from its ``fit_start``); configuration parameters (``fit=False``) keep their
-value unless the adapter gives a grid for them (``adapter.grids``): then every combination of
+value unless the effect gives a grid for them (``Param.grid``): then every combination of
 grid values is fitted and the lowest training cost wins. A parameter declared ``Param.switch``
 (a threshold, e.g. a stick/slip friction) makes the replay switch where a simulated quantity
 crosses it, so the cost is piecewise constant in it and a finite-difference gradient is zero:
@@ -103,9 +103,10 @@ class LoopAdapter(abc.ABC):
     """What a robot provides to join the loop. Subclasses set the class attributes and methods.
 
     env_id, kind (effect registry kind), nominal (list of NominalParam), groups (list of
-    ChannelGroup), primary (name of the position group reported as ``*_mm``), grids
-    ({(effect, param): [values]} for non-fitted configuration parameters), signature_text
-    ({effect: sentence}).
+    ChannelGroup), primary (name of the position group reported as ``*_mm``). What the loop
+    reads about each effect comes from its class: ``grids`` ({(effect, param): [values]} of the
+    configuration parameters with a ``Param.grid``) and ``signature_text`` ({effect: sentence},
+    ``Effect.description``).
     """
 
     env_id: str = ""
@@ -113,8 +114,19 @@ class LoopAdapter(abc.ABC):
     nominal: list = []
     groups: list = []
     primary: str = ""
-    grids: dict = {}
-    signature_text: dict = {}
+
+    @property
+    def grids(self) -> dict:
+        from ..effects.base import registry_for
+
+        return {(n, p.name): list(p.grid) for n, c in registry_for(self.kind).items()
+                for p in c.params if p.grid is not None}
+
+    @property
+    def signature_text(self) -> dict:
+        from ..effects.base import registry_for
+
+        return {n: c.description() for n, c in registry_for(self.kind).items()}
 
     def candidates(self) -> list[str]:
         from ..effects.base import registry_for

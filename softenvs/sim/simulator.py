@@ -20,11 +20,8 @@ import mujoco
 import numpy as np
 
 from ..effects import Effect
+from ..effects.base import sort_by_stage
 from .statics import StaticSolver
-
-# the order in which effects sit on the signal path, whatever order the user lists them in
-ORDER = ["quantization", "delay", "hysteresis", "creep", "asymmetry", "crosstalk", "payload",
-         "stiffening", "drift"]
 
 
 def _rotvec_to_mat(rv) -> np.ndarray:
@@ -76,7 +73,8 @@ class Simulator:
         names = [e.name for e in effects]
         if len(set(names)) != len(names):
             raise ValueError(f"effect listed twice: {names}")
-        self.effects = sorted(effects, key=lambda e: ORDER.index(e.name) if e.name in ORDER else 99)
+        # signal-path order (Effect.stage_of), whatever order the user lists them in
+        self.effects = sort_by_stage(effects)
         self._builder = builder or pspec
         opts = self._builder.ModelOptions.nominal(robot)
         for e in self.effects:
@@ -249,4 +247,4 @@ class Simulator:
         return out
 
 
-__all__ = ["Simulator", "Measurement", "ORDER"]
+__all__ = ["Simulator", "Measurement"]

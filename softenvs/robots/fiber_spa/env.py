@@ -23,7 +23,8 @@ def _with_seed_defaults(effects, model_effect_names=()):
         return None
     if isinstance(effects, str):
         if effects == "all":
-            effects = [n for n in registry_for("pneumatic") if n != "crosstalk"]
+            robot = fspec.fiber_spa_robot()
+            effects = [n for n, c in registry_for("pneumatic").items() if c.requires(robot)]
         else:
             effects = [effects]
     if isinstance(effects, (list, tuple)):

@@ -7,7 +7,6 @@ import numpy as np
 from gymnasium import spaces
 
 from ...envs.base import REACH_MARGIN, SoftRobotEnv, parse_effects, select_backend
-from . import effects as _effects  # noqa: F401  (registers the "paul" effects)
 from . import spec as pspec
 from .sim import PaulSimulator
 from ...registration import adapter_class, hardware_for

@@ -33,7 +33,6 @@ import dataclasses
 import numpy as np
 
 from ...loop.generic import ChannelGroup, LoopAdapter, NominalParam
-from . import effects as _effects  # noqa: F401  (registers the "paul" effects)
 from . import spec as pspec
 from .logfile import load_paul_log
 from .sim import PaulSimulator
@@ -60,14 +59,6 @@ class PaulAdapter(LoopAdapter):
         ChannelGroup("sensors", "V", (3, 4, 5), _R.sensors.noise_v, dim=1),
     ]
     primary = "tip"
-    # payload's number of extra segments is an integer configuration: try 1 and 2
-    grids = {("payload", "segments"): [1.0, 2.0]}
-    signature_text = {
-        "payload": "tip pulled back toward the vertical and stretched, more the more it bends",
-        "crosstalk": "each cord's voltage depends on the other bladders' pressures",
-        "sensor_nonlinearity": "residual in the cord voltages, not in the tip position "
-                               "(hysteresis and saturation of the cords)",
-    }
 
     def __init__(self, robot: pspec.RobotSpec | None = None):
         if robot is not None and not isinstance(robot, pspec.RobotSpec):

@@ -7,7 +7,6 @@ import numpy as np
 from gymnasium import spaces
 
 from ...envs.base import REACH_MARGIN, SoftRobotEnv, parse_effects, select_backend
-from . import effects as _effects  # noqa: F401  (registers the "dtpm" effects)
 from . import kinematics as K
 from . import spec as dspec
 from .sim import LOAD_RANGE_KG, Measurement, ScissorSim

@@ -49,7 +49,6 @@ from collections import OrderedDict
 import numpy as np
 
 from ...loop.generic import ChannelGroup, LoopAdapter, NominalParam
-from . import effects as _effects  # noqa: F401  (registers the "dtpm" effects)
 from . import kinematics as K
 from . import spec as dspec
 from .logfile import load_scissor_log
@@ -107,15 +106,6 @@ class DtpmAdapter(LoopAdapter):
         ChannelGroup("load", "g", (4,), Measurement().load_noise_kg * 1e3, dim=1),
     ]
     primary = "platform"
-    grids = {}
-    signature_text = {
-        "clearance": "platform jumps where the servos reverse, sag along -Y growing with the "
-                     "lever cos(theta)",
-        "compliance": "platform sag along -Y growing toward folded configurations and with load",
-        "payload": "the gravity sensor reads a load; sag grows with it",
-        "quantization": "staircase in the platform position and encoder readings on the 12-bit "
-                        "count grid",
-    }
 
     def __init__(self, robot: dspec.RobotSpec | None = None, cache_size: int = 64):
         if robot is not None and not isinstance(robot, dspec.RobotSpec):

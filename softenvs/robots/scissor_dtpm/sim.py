@@ -19,11 +19,11 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from ...effects.base import sort_by_stage
 from . import kinematics as K
 from . import spec as dspec
 from .statics import StaticSolver
 
-ORDER = ["quantization", "clearance", "compliance", "payload"]
 LOAD_RANGE_KG = (0.0, 0.35)  # AR-DN332 gravity sensor range, seed 002
 
 
@@ -45,7 +45,7 @@ class ScissorSim:
             raise ValueError(f"effect listed twice: {names}")
         self.robot = robot
         self.measurement = measurement or Measurement()
-        self.effects = sorted(effects, key=lambda e: ORDER.index(e.name) if e.name in ORDER else 99)
+        self.effects = sort_by_stage(effects)  # signal-path order (Effect.stage_of)
         opts = dspec.ModelOptions.nominal(robot)
         for e in self.effects:
             e.edit_model(opts, robot)
@@ -230,4 +230,4 @@ class ScissorSim:
         return {e.name: e.state() for e in self.effects if e.state()}
 
 
-__all__ = ["ScissorSim", "Measurement", "ORDER", "LOAD_RANGE_KG"]
+__all__ = ["ScissorSim", "Measurement", "LOAD_RANGE_KG"]

@@ -35,7 +35,6 @@ from collections import OrderedDict
 import numpy as np
 
 from ...loop.generic import ChannelGroup, LoopAdapter, NominalParam
-from . import effects as _effects  # noqa: F401  (registers the "trunk" effects)
 from . import spec as tspec
 from .logfile import load_trunk_log
 from .sensors import SensorSpec, divider_voltage
@@ -85,12 +84,6 @@ class TrunkAdapter(LoopAdapter):
         ChannelGroup("strips", "V", tuple(range(9, 21)), SensorSpec().noise_V, dim=1),
     ]
     primary = "frames"
-    grids = {}
-    signature_text = {
-        "sensor_nonlinearity": "residual in the strip voltages, not in the frames "
-                               "(non-monotonic, hysteretic, relaxing strips)",
-        "dynamics": "frames oscillate within holds after command steps",
-    }
 
     def __init__(self, robot: tspec.RobotSpec | None = None, cache_size: int = 64):
         if robot is not None and not isinstance(robot, tspec.RobotSpec):

@@ -22,7 +22,6 @@ import mujoco
 import numpy as np
 
 from ...sim.simulator import Measurement, Simulator
-from . import effects as _effects  # noqa: F401  (registers the trunk's effects)
 from . import spec as tspec
 from .configuration import configuration_from_poses
 from .sensors import SensorSpec, divider_voltage

@@ -1,4 +1,6 @@
-"""PAUL's effects (robot kind "paul"), one module each, registered under shared/EFFECTS.md names.
+"""PAUL's effects (robot kind "paul"), one module each, registered under shared/EFFECTS.md names;
+imported module by module when the kind's registry is first used (its registration entry's
+``effect_package``, softenvs.effects.base): a new effect is a new module here.
 
 Besides the framework's ``edit_model`` hook (softenvs.effects.base), the PAUL simulator calls two
 sensor-side hooks when an effect defines them:
@@ -10,6 +12,5 @@ sensor-side hooks when an effect defines them:
                                             may keep state (hysteresis), updated on every read.
 """
 
-from . import crosstalk, payload, sensor_nonlinearity  # noqa: F401
 
 SENSOR_HOOKS = ("sensor_strain", "sensor_response")

@@ -22,6 +22,7 @@ class SensorCrosstalk(Effect):
 
     name = "crosstalk"
     robots = ("paul",)
+    signature_text = "each cord's voltage depends on the other bladders' pressures"
     params = (Param("gain", "1/bar", 0.03, -0.2, 0.2,
                     "cord strain per bar of each other bladder", fit_start=0.0),)
 

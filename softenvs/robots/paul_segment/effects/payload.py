@@ -25,13 +25,14 @@ class Payload(Effect):
     the log does not record the load. tip_mass_kg: point mass on the last connector (kg).
     """
 
+    signature_text = "tip pulled back toward the vertical and stretched, more the more it bends"
     uses_load = True  # PaulSimulator.set_load rebuilds the body with the recorded count
 
     name = "payload"
     robots = ("paul",)
     params = (
         Param("segments", "count", 1.0, 0.0, 2.0, "extra non-actuated segments (integer)",
-              fit=False),
+              fit=False, grid=(1.0, 2.0)),  # an integer configuration: a fit tries 1 and 2
         Param("tip_mass_kg", "kg", 0.0, 0.0, 0.5, "point mass on the last connector",
               fit_start=0.0),
     )

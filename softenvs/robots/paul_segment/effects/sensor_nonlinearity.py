@@ -28,6 +28,8 @@ class CordNonlinearity(Effect):
 
     name = "sensor_nonlinearity"
     robots = ("paul",)
+    signature_text = ("residual in the cord voltages, not in the tip position (hysteresis and"
+                      " saturation of the cords)")
     params = (
         Param("hysteresis", "1", 0.6, 0.0, 1.0, "weight of the play (hysteretic) part",
               fit_start=0.0),

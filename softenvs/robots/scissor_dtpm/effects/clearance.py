@@ -38,6 +38,8 @@ from ....effects.base import Effect, Param, register
 class Clearance(Effect):
     name = "clearance"
     robots = ("dtpm",)
+    signature_text = ("platform jumps where the servos reverse, sag along -Y growing with the"
+                      " lever cos(theta)")
     params = (
         Param("play_rad", "rad", 0.04, 1e-4, 0.2, "dead-zone width at each servo", fit_start=0.01),
         Param("friction_Nm", "N m", 2.5, 0.0, 20.0, "dry friction the play must overcome",

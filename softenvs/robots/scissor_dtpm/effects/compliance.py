@@ -22,6 +22,8 @@ from ....effects.base import Effect, Param, register
 class Compliance(Effect):
     name = "compliance"
     robots = ("dtpm",)
+    signature_text = ("platform sag along -Y growing toward folded configurations and with "
+                      "load")
     params = (Param("EI_Nm2", "N m^2", 12.0, 0.5, 1e4,
                     "in-plane bending stiffness of one scissor link", fit_start=50.0),)
 

@@ -18,6 +18,7 @@ from ....effects.base import Effect, Param, register
 class Payload(Effect):
     name = "payload"
     robots = ("dtpm",)
+    signature_text = "the gravity sensor reads a load; sag grows with it"
     params = (Param("mass_kg", "kg", 0.15, 0.0, 0.35, "mass on the gravity sensor",
                     fit_start=0.05),)
 

@@ -24,6 +24,8 @@ from ....effects.base import Effect, Param, register
 class Quantization(Effect):
     name = "quantization"
     robots = ("dtpm",)
+    signature_text = ("staircase in the platform position and encoder readings on the 12-bit "
+                      "count grid")
     params = (Param("bits", "bit", 12, 6, 20, "encoder resolution per turn", fit=False),)
 
     @property

@@ -1,3 +1,4 @@
-"""Effects of the trunk arm (kind "trunk"), one module each, registered by EFFECTS.md name."""
+"""Effects of the trunk arm (kind "trunk"), one module each, registered by EFFECTS.md name.
+Imported module by module when the kind's registry is first used (its registration entry's
+``effect_package``, softenvs.effects.base): a new effect is a new module here."""
 
-from . import dynamics, sensor_nonlinearity  # noqa: F401

@@ -21,6 +21,7 @@ from ....effects.base import Effect, Param, register
 class Dynamics(Effect):
     name = "dynamics"
     robots = ("trunk",)
+    signature_text = "frames oscillate within holds after command steps"
     params = (
         Param("damping_scale", "1", 0.25, 0.01, 1.0,
               "factor on every joint's damping (1: the nominal, quasi-statically settled arm)",

@@ -32,6 +32,8 @@ from ....effects.base import Effect, Param, register
 class SensorNonlinearity(Effect):
     name = "sensor_nonlinearity"
     robots = ("trunk",)
+    signature_text = ("residual in the strip voltages, not in the frames (non-monotonic, "
+                      "hysteretic, relaxing strips)")
     params = (
         Param("peak_strain", "1", [0.16, 0.18, 0.15, 0.20], 0.02, 2.0,
               "strain at which the strip's resistance peaks, per cut design", fit_start=[1.0]),

@@ -42,7 +42,7 @@ def _replay_full_sim(log, effects, robot=None, sensors=None):
 
 
 def test_adapter_contract_and_cached_readout_matches_simulator():
-    assert set(A.candidates()) == {"sensor_nonlinearity", "dynamics"}
+    assert {"sensor_nonlinearity", "dynamics"} <= set(A.candidates())  # and any new module
     log = _log(["sensor_nonlinearity"], n=12)
     nom = {p.name: p.start for p in A.nominal}
     nom.update(EI_scale=0.9, R0_scale_2=1.1, gauge_scale_3=0.8)
@@ -96,7 +96,7 @@ def test_nominal_fit_of_nominal_log_reaches_noise_floor():
 def _check_diagnosis(doc, effect):
     assert set(doc) == {"env", "log", "baseline", "noise_floor_mm", "ranking", "considered",
                         "verdict"}
-    assert {c["effect"] for c in doc["considered"]} == {"sensor_nonlinearity", "dynamics"}
+    assert {c["effect"] for c in doc["considered"]} == set(A.candidates())
     top = doc["ranking"][0]
     assert top["effect"] == effect, doc["ranking"]
     assert (top["improvement"] >= 0.5

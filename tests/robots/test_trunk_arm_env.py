@@ -39,7 +39,10 @@ def test_gymnasium_and_sb3_check_env(mode):
         check_env(env.unwrapped, skip_render_check=True)
         sb3_check(env.unwrapped, warn=False)
     assert env.observation_space.shape == (36,) and env.action_space.shape == (12,)
-    assert {e.name for e in env.unwrapped.sim.effects} == {"sensor_nonlinearity", "dynamics"}
+    from softenvs.effects import registry_for
+
+    names = {e.name for e in env.unwrapped.sim.effects}
+    assert {"sensor_nonlinearity", "dynamics"} <= names == set(registry_for("trunk"))
 
 
 def _rollout(seed, n=4, **kw):

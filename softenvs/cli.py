@@ -362,6 +362,16 @@ def calibrate(log, env, robot, effects: dict, start_nominal, train_fraction, aut
                      train_fraction=train_fraction, progress=progress), []
 
 
+def _print_rounds(rounds, doc):
+    """--effects auto: one line per round (softenvs.autocal.round_line); doc["rounds"] for --json."""
+    from .autocal import round_line
+
+    if rounds:
+        doc["rounds"] = rounds
+    for r in rounds:
+        print(round_line(r))
+
+
 def cmd_calibrate(a):
     from .modelfile import save_model
 
@@ -391,6 +401,7 @@ def cmd_calibrate(a):
                       "nominal": fit.nominal, "rounds": rounds})
     doc = _fit_json(a.env, fit, out)
     doc["logs"] = _logs_json(a, logs, fit)
+    _print_rounds(rounds, doc)
     print(f"effects: {', '.join(doc['effects']) or 'none'}; held-out RMSE "
           f"{fit.heldout_rmse_mm:.3f} mm (" + ", ".join(
               f"{k} {v:.3f}" for k, v in fit.per_sensor_heldout_rmse_mm.items()) + ")")
@@ -858,26 +869,10 @@ def generic_calibrate(a, ad):
     start = start if a.model is not None else None
     spec = a.effects or "none"
     rounds = []
-    if spec == "auto":  # add the top-ranked effect while the held-out score falls by > 2 %
+    if spec == "auto":  # forward selection driven by the verdict (softenvs.autocal)
         with _ray_session(a):  # --ray: each round's candidate fits
-            effects = dict(eff_model)
-            fit = _run_with_spinner("calibrating", generic.calibrate, log, ad, effects,
-                                    a.train_fraction, start)
-            while True:
-                doc, _ = _run_with_spinner("diagnosing", generic.diagnose, log, ad,
-                                           fit.effect_dict(), fit.nominal, a.train_fraction,
-                                           ray=a.ray)
-                if not doc["ranking"]:
-                    break
-                top = doc["ranking"][0]["effect"]
-                new = _run_with_spinner(f"calibrating + {top}", generic.calibrate, log, ad,
-                                        {**effects, top: {}}, a.train_fraction, start)
-                kept = new.heldout_score < 0.98 * fit.heldout_score
-                rounds.append({"added": top, "before": fit.heldout_score,
-                               "after": new.heldout_score, "kept": bool(kept)})
-                if not kept:
-                    break
-                effects[top], fit = {}, new
+            fit, rounds = _run_with_spinner("auto-calibrating", generic.auto_calibrate, log, ad,
+                                            dict(eff_model), a.train_fraction, start, ray=a.ray)
     else:
         _ray_for_calibrate(a, False)  # one fit: --ray has nothing to run
         if spec.startswith("+"):  # the model's effects (from their values) plus these
@@ -897,6 +892,7 @@ def generic_calibrate(a, ad):
            "heldout_score": fit.heldout_score, "params": fit.params, "unidentified": fit.flags,
            "model_file": str(out),
            "logs": [{"path": str(p), **r} for p, r in zip(a.log, fit.logs)]}
+    _print_rounds(rounds, doc)
     print(f"effects: {', '.join(doc['effects']) or 'none'}; held-out " + ", ".join(
         f"{k} {v:.4g}" for k, v in fit.heldout_rmse.items())
         + f"; score {fit.heldout_score:.3f} (noise units)")

@@ -407,34 +407,63 @@ def diagnose_steps(log: Log, env: str, robot, model_effects: dict | None = None,
     return doc, extras
 
 
+def auto_floor_mm(log: Log, fit: FitResult) -> float:
+    """Noise floor (mm) of an auto-calibration round: the smaller of noise_floor_mm(log) and
+    the same estimate (late-in-hold sample-to-sample differences) on the current model's
+    residual. Creep keeps the tips moving late in a hold and inflates the log's own estimate
+    (0.186 mm against 0.087 mm of sensor noise in a 60-command creep log, seed 1); once the
+    model carries creep its residual stops moving, and a second effect hidden under the inflated
+    floor would otherwise be called ``explained``."""
+    since = log.samples_since_change()
+    k = np.nonzero(since[1:] >= 3)[0] + 1
+    k = k[since[k - 1] >= 2]
+    raw = noise_floor_mm(log)
+    if len(k) < 5:
+        return raw
+    d = np.diff(fit.residual(log), axis=0)[k - 1]
+    res = float(np.sqrt(np.mean(np.sum(d**2, axis=-1)) / 2))
+    return min(raw, res) if np.isfinite(raw) else res
+
+
 def auto_calibrate(log: Log, env: str, robot, effects: dict | None = None,
                    start_nominal: dict | None = None, train_fraction: float = 0.8,
-                   progress=None, min_gain: float = 0.02, *, ray: str | None = None):
-    """Add the top-ranked effect while held-out error keeps falling by more than min_gain.
+                   progress=None, min_gain: float = 0.02, *, candidates: list | None = None,
+                   screen: int | None = None, processes: int = 2, max_rounds: int | None = None,
+                   ray: str | None = None):
+    """Add effects one at a time, driven by the verdict (softenvs.autocal.forward_select): each
+    round diagnoses the current model, stops at ``explained`` or ``unexplained``, else adds the
+    verdict's top candidate when its improvement is significant (95 % CI lower bound > 0) and the
+    full refit lowers held-out error by more than min_gain (fraction).
 
-    Returns (final FitResult, rounds: [{added, before_mm, after_mm, kept}])."""
+    candidates / screen: as diagnose's (which effects each round may try). Returns (final
+    FitResult, rounds: [softenvs.autocal.ROUND_KEYS], errors in mm). Each round's verdict uses
+    auto_floor_mm (recorded as the round's ``noise_floor``)."""
+    from .autocal import forward_select
     from .fit import fit_model
 
     fit = fit_model(log, env, robot, effects or {}, start_nominal=start_nominal,
                     train_fraction=train_fraction, progress=progress)
-    rounds = []
-    while True:
-        doc, _ = diagnose(log, env, robot, {e.name: e.to_dict() for e in fit.effects},
-                          start_nominal=fit.nominal, train_fraction=train_fraction, ray=ray)
-        if not doc["ranking"]:
-            break
-        top = doc["ranking"][0]["effect"]
-        kw = start_from(fit)
-        kw["effects"][top] = {}
-        new = fit_model(log, env, robot, **kw, train_fraction=train_fraction, progress=progress)
-        kept = new.heldout_rmse_mm < (1 - min_gain) * fit.heldout_rmse_mm
-        rounds.append({"added": top, "before_mm": fit.heldout_rmse_mm,
-                       "after_mm": new.heldout_rmse_mm, "kept": bool(kept)})
-        if not kept:
-            break
-        fit = new
-    return fit, rounds
+
+    def diag(f):
+        doc, ex = diagnose(log, env, robot, {e.name: e.to_dict() for e in f.effects},
+                           start_nominal=f.nominal, train_fraction=train_fraction,
+                           processes=processes, candidates=candidates, screen=screen, ray=ray)
+        floor = auto_floor_mm(log, ex["base"])
+        if floor < doc["noise_floor_mm"]:  # the verdict again, at the residual's floor
+            verdict.attach(doc, _verdict(log, ex["base"], [(r["effect"], ex["fits"][r["effect"]])
+                                                           for r in doc["ranking"]], floor))
+            doc["auto_floor_mm"] = round(floor, 4)
+        return doc
+
+    def fit_with(f, name):
+        kw = start_from(f)
+        kw["effects"][name] = {}
+        return fit_model(log, env, robot, **kw, train_fraction=train_fraction,
+                         progress=progress)
+
+    return forward_select(fit, diag, fit_with, lambda f: f.heldout_rmse_mm, min_gain=min_gain,
+                          max_rounds=max_rounds, unit="mm")
 
 
-__all__ = ["diagnose", "auto_calibrate", "signatures", "noise_floor_mm", "data_checks", "candidates_for",
+__all__ = ["diagnose", "auto_calibrate", "auto_floor_mm", "signatures", "noise_floor_mm", "data_checks", "candidates_for",
            "FitResult", "rmse"]

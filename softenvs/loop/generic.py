@@ -715,5 +715,30 @@ def _verdict(log, adapter, base: CalibResult, ranked: list) -> dict:
         position_name=prim.name)
 
 
+def auto_calibrate(log, adapter, effects: dict | None = None, train_fraction: float = 0.8,
+                   start_nominal: dict | None = None, *, min_gain: float = 0.02,
+                   candidates: list | None = None, processes: int = 2,
+                   max_rounds: int | None = None, ray: str | None = None):
+    """Add effects one at a time, driven by the verdict (softenvs.autocal.forward_select, the
+    flagship's rule): stop at ``explained`` / ``unexplained``, else add the verdict's top
+    candidate when its improvement is significant and the refit lowers the held-out score
+    (noise units) by more than min_gain. Returns (CalibResult, rounds: softenvs.autocal
+    ROUND_KEYS, before/after in noise units, before_mm/after_mm of the primary group)."""
+    from ..autocal import forward_select
+
+    fit = calibrate(log, adapter, effects or {}, train_fraction, start_nominal)
+
+    def diag(f):
+        return diagnose(log, adapter, f.effect_dict(), f.nominal, train_fraction,
+                        processes=processes, candidates=candidates, ray=ray)[0]
+
+    def fit_with(f, name):
+        return calibrate(log, adapter, {**f.effect_dict(), name: {}}, train_fraction, f.nominal)
+
+    return forward_select(fit, diag, fit_with, lambda f: f.heldout_score, min_gain=min_gain,
+                          max_rounds=max_rounds, unit="noise units",
+                          error_mm=lambda f: f.heldout_rmse_mm)
+
+
 __all__ = ["LoopAdapter", "NominalParam", "ChannelGroup", "CalibResult", "calibrate",
-           "diagnose", "score", "group_rmse", "split_mask", "floor_score"]
+           "diagnose", "auto_calibrate", "score", "group_rmse", "split_mask", "floor_score"]

@@ -219,14 +219,15 @@ class StaticSolver:
         return lu, piv, dq
 
     # ------------------------------------------------------------------ Newton
-    def _newton(self, q: np.ndarray, tau: np.ndarray,
-                r: np.ndarray | None = None) -> np.ndarray | None:
+    def _newton(self, q: np.ndarray, tau: np.ndarray, r: np.ndarray | None = None,
+                chord: bool = False) -> np.ndarray | None:
         """Equilibrium for (tau, self._k) from q (``r``: its residual, when known and data holds
         q's kinematics); None if no step lowers the residual or max_iter is spent. On success,
         data holds the kinematics of the returned q.
 
         Broyden steps (Kelley's inverse-update form, the steps stored) on the last LU factors
-        while k and q are near theirs (K_RTOL, Q_NEAR), else on an exact Newton step's at q, while each full
+        while k is near theirs (K_RTOL) and q too (Q_NEAR) or ``chord`` (q is the last answer),
+        else on an exact Newton step's at q, while each full
         step contracts |r|_K by CHORD_RATE or better; a slower or shortened step re-linearises
         at the new pose, one that does not lower |r|_K at the old pose. Newton steps backtrack
         until |r|_K drops (Armijo)."""
@@ -240,7 +241,7 @@ class StaticSolver:
         lu = None
         if self._lu is not None:
             lu_, piv_, k_lu, q_lu = self._lu
-            if (abs(q - q_lu).max() < Q_NEAR
+            if ((chord or abs(q - q_lu).max() < Q_NEAR)
                     and (k_lu is self._k or (abs(self._k - k_lu) <= K_RTOL * abs(k_lu)).all())):
                 lu, piv = lu_, piv_
         rate2 = CHORD_RATE ** 2
@@ -314,9 +315,10 @@ class StaticSolver:
         """Equilibrium configuration for the controls in data.ctrl, warm-started at q0.
 
         Warm-started at the last answer (the same array), its residual comes from the bias
-        force MuJoCo gave there and the stiffness and controls now, without a MuJoCo pass. The
-        last LU factors only serve a warm start near their pose, so a solve from rest after a
-        seeded reset repeats itself whatever was solved far from there before."""
+        force MuJoCo gave there and the stiffness and controls now, without a MuJoCo pass, and
+        the last LU factors serve while the stiffness is near theirs. From any other q0 they
+        only serve near their pose, so a solve from rest after a seeded reset repeats itself
+        whatever was solved far from there before."""
         warm_last = q0 is not None and q0 is self._sol
         q = np.array(self.d.qpos, dtype=float) if q0 is None else np.asarray(q0, dtype=float)
         self.iterations = self.linearisations = self.substeps = 0
@@ -335,7 +337,7 @@ class StaticSolver:
         r0 = None
         if warm_last:  # data still holds its kinematics: a converged r0 is re-checked below
             r0 = tau - k * (q - self._qspring) - self._sol_bias
-        sol = self._newton(q, tau, r0)
+        sol = self._newton(q, tau, r0, chord=warm_last)
         if sol is q and r0 is not None:
             sol = self._newton(q, tau)  # r0 from the cache said converged: MuJoCo decides
         if sol is None:

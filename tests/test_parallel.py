@@ -195,3 +195,20 @@ def test_ray_local_starts_and_stops_its_own_instance():
     r = subprocess.run([sys.executable, "-c", LOCAL_CHILD], capture_output=True, text=True,
                        timeout=300, cwd=ROOT)
     assert r.returncode == 0 and "local ok" in r.stdout, r.stdout[-2000:] + r.stderr[-3000:]
+
+
+def test_channel_loop_several_logs_equal_one_at_a_time():
+    """generic.diagnose_many (PaulSegment, the two logs' fits in one pool) gives each log the
+    diagnosis generic.diagnose gives it alone, serially."""
+    from softenvs.loop import adapter_for, generic
+
+    a = adapter_for("PaulSegment-v0")
+    logs = [a.synth(6, seed, ["crosstalk"]) for seed in (1, 2)]
+    many = generic.diagnose_many([((lg, a), {"candidates": ["crosstalk"], "log_name": n})
+                                  for lg, n in zip(logs, "ab")], processes=2)
+    one, _ = generic.diagnose(logs[1], a, candidates=["crosstalk"], log_name="b", processes=1)
+    assert [d["log"] for d, _ in many] == ["a", "b"]
+    assert json.dumps(many[1][0], sort_keys=True, default=float) == json.dumps(
+        one, sort_keys=True, default=float)
+    assert many[0][0]["ranking"][0]["effect"] == "crosstalk"
+    assert many[0][0]["ranking"][0]["improvement"] > 0.3  # the hidden crosstalk is found

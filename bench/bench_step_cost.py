@@ -11,7 +11,11 @@ and times, interleaved in blocks so that machine load hits both alike:
   check, observation or info).
 
 Each block gives a ratio (step time / forward time); the table shows medians over blocks. Costs
-in forwards are comparable across machines and loads; steps/s are not.
+in forwards are comparable across machines and loads; steps/s are not. ``--clock cpu`` times
+with the process's CPU time instead of the wall clock (on a machine shared with other jobs the
+wall clock also counts the time the process waits for a core). ``--breakdown`` adds, for the
+pneumatic envs (the flagship's ``SoftPneumaticEnv.step``), the cost of each stage of the
+quasi-static step in forwards, timed stage by stage on the same steps.
 """
 
 from __future__ import annotations
@@ -52,11 +56,99 @@ def _effects_for(env_id: str, mode: str):
     return ok, [n for n in names if n not in ok]
 
 
+CLOCK = time.perf_counter  # --clock cpu: time.process_time
+
+
 def _fwd_time(m, d, n: int) -> float:
-    t = time.perf_counter()
+    t = CLOCK()
     for _ in range(n):
         mujoco.mj_forward(m, d)
-    return (time.perf_counter() - t) / n
+    return (CLOCK() - t) / n
+
+
+STAGES = ("action check", "command", "advance (delay, hysteresis, creep)", "effective pressures",
+          "plant (stiffening, drift)", "static solve", "observation", "reward", "info")
+
+
+def breakdown(env_id: str, n_steps: int, seed: int = 0) -> dict:
+    """Cost of each stage of a quasi-static ``SoftPneumaticEnv.step`` (its code, stage by stage,
+    on seeded random actions, effects="all"), in forwards of the env's model timed in blocks
+    between the steps; medians over 10-step blocks. Only for the pneumatic envs."""
+    env = gym.make(env_id, effects="all").unwrapped
+    sim = env.sim
+    space = env.action_space
+    space.seed(seed)
+    actions = [space.sample() for _ in range(n_steps)]
+    env.reset(seed=seed)
+    m = env.model
+    d = mujoco.MjData(m)
+    d.qpos[:] = env.data.qpos
+    mujoco.mj_forward(m, d)
+    n_fwd = max(20, int(0.01 / max(_fwd_time(m, d, 20), 1e-7)))
+    per_block, since_reset = [], 0
+    for i0 in range(0, n_steps, 10):
+        acts = actions[i0:i0 + 10]
+        if since_reset + len(acts) > 50:
+            env.reset(seed=seed + i0)
+            since_reset = 0
+        f0 = _fwd_time(m, d, n_fwd)
+        acc = np.zeros(len(STAGES))
+        for a in acts:
+            t = [CLOCK()]
+            x = env._check_action(a)
+            t.append(CLOCK())
+            sim.command(x)
+            t.append(CLOCK())
+            sim.advance(env.settle_time)
+            t.append(CLOCK())
+            ctrl = sim.effective()
+            t.append(CLOCK())
+            sim._update_plant()
+            t.append(CLOCK())
+            # the rest of Simulator.solve_static (the skip key, the controls, the solver)
+            key = (ctrl.tobytes(), sim.model.jnt_stiffness.tobytes())
+            sim.data.ctrl[:] = ctrl
+            sim.q = sim.solver.solve(sim.q)
+            sim._last_key = key
+            t.append(CLOCK())
+            env._get_obs(noisy=True)
+            t.append(CLOCK())
+            _, terms = env._reward()
+            t.append(CLOCK())
+            _ = {**terms, **env._info_common()}
+            t.append(CLOCK())
+            acc += np.diff(t)
+        since_reset += len(acts)
+        f1 = _fwd_time(m, d, n_fwd)
+        per_block.append(acc / len(acts) / (0.5 * (f0 + f1)))
+    # untimed: the same steps again, counting the solver's MuJoCo residual passes (one mj_rne
+    # each, finite-difference columns included) and its linearisations
+    rne, calls = mujoco.mj_rne, [0]
+
+    def counted(*args):
+        calls[0] += 1
+        return rne(*args)
+
+    env.reset(seed=seed)
+    lin, since_reset = 0, 0
+    mujoco.mj_rne = counted
+    try:
+        for a in actions:
+            if since_reset == 50:
+                env.reset(seed=seed)
+                since_reset = 0
+            env.step(a)
+            lin += sim.solver.linearisations
+            since_reset += 1
+    finally:
+        mujoco.mj_rne = rne
+    env.close()
+    med = np.median(per_block, axis=0)
+    return {"env": env_id, "steps": n_steps,
+            "stages_forwards": {k: float(v) for k, v in zip(STAGES, med)},
+            "sum_forwards": float(med.sum()),
+            "residual_passes_per_step": calls[0] / n_steps,
+            "linearisations_per_step": lin / n_steps}
 
 
 def bench_env(env_id: str, mode: str, n_steps: int, block: int, seed: int = 0,
@@ -92,15 +184,15 @@ def bench_env(env_id: str, mode: str, n_steps: int, block: int, seed: int = 0,
             since_reset = 0
         try:
             f0 = _fwd_time(m, d, n_fwd)
-            t = time.perf_counter()
+            t = CLOCK()
             for a in acts:
                 env.step(a)
-            ts = (time.perf_counter() - t) / len(acts)
+            ts = (CLOCK() - t) / len(acts)
             f1 = _fwd_time(m, d, n_fwd)
-            t = time.perf_counter()
+            t = CLOCK()
             for a in acts:
                 raw._advance_backend(np.asarray(a, float))
-            tr = (time.perf_counter() - t) / len(acts)
+            tr = (CLOCK() - t) / len(acts)
             f2 = _fwd_time(m, d, n_fwd)
         except RuntimeError:  # a command the solver cannot reach (DTPM singularities): not timed
             failed += 1
@@ -129,8 +221,14 @@ def main():
     ap.add_argument("--envs", nargs="*", default=list(ENVS))
     ap.add_argument("--modes", nargs="*", default=["quasistatic", "dynamic"])
     ap.add_argument("--json", default=None, help="write the results here")
+    ap.add_argument("--clock", choices=("wall", "cpu"), default="wall",
+                    help="wall: time.perf_counter (default); cpu: time.process_time")
+    ap.add_argument("--breakdown", action="store_true",
+                    help="also the cost of each stage of the pneumatic envs' quasi-static step")
     a = ap.parse_args()
-    rows = []
+    global CLOCK
+    CLOCK = time.process_time if a.clock == "cpu" else time.perf_counter
+    rows, parts = [], []
     print("| env | step mode | env.step cost (forwards) | raw sim cost (forwards) | steps/s "
           "| mj_forward (us) | effects |")
     print("|---|---|---|---|---|---|---|")
@@ -153,12 +251,25 @@ def main():
                 print(f"| {env_id} | {mode} | {r['step_forwards']:.1f} "
                       f"| {r['raw_sim_forwards']:.1f} | {r['steps_per_s']:.1f} "
                       f"| {r['forward_us']:.1f} | {eff} |", flush=True)
+    if a.breakdown:
+        for env_id in a.envs:
+            if "SoftPneumatic" not in env_id or "quasistatic" not in a.modes:
+                continue
+            b = breakdown(env_id, a.steps)
+            parts.append(b)
+            print(f"\n{env_id} quasi-static step by stage (forwards, medians of 10-step blocks):")
+            for k, v in b["stages_forwards"].items():
+                print(f"  {k:36s} {v:5.1f}")
+            print(f"  {'sum':36s} {b['sum_forwards']:5.1f}")
+            print(f"  solver: {b['residual_passes_per_step']:.2f} MuJoCo residual passes and "
+                  f"{b['linearisations_per_step']:.2f} linearisations per step (resets "
+                  "included)", flush=True)
     if a.json:
         meta = {"load_average": os.getloadavg(), "cpus": os.cpu_count(),
                 "machine": platform.platform(), "mujoco": mujoco.__version__,
                 "argv": vars(a)}
         with open(a.json, "w") as f:
-            json.dump({"meta": meta, "results": rows}, f, indent=1)
+            json.dump({"meta": meta, "results": rows, "breakdown": parts}, f, indent=1)
 
 
 if __name__ == "__main__":

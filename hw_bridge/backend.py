@@ -42,7 +42,7 @@ from .errors import NotAtRest, RigError, SensorMissing
 from .ndi import AuroraTracker, TrackingFrame
 from .record import Recorder
 from .regulator import RegulatorDriver
-from .rig import ENV_IDS, Rig, load_rig
+from .rig import Rig, load_rig
 
 __all__ = ["HardwareBackend", "robot_for_rig", "quat_wxyz_to_mat"]
 
@@ -85,7 +85,9 @@ def robot_for_rig(rig: Rig, robot=None):
                            f"the env's has {robot.n_segments}")
         robot = model_robot
     if robot is None:
-        n_seg = ENV_IDS[rig.env] if rig.env is not None else rig.n_segments
+        from softenvs.registration import pneumatic_arms
+
+        n_seg = pneumatic_arms()[rig.env] if rig.env is not None else rig.n_segments
         robot = pspec.RobotSpec() if n_seg == 2 else pspec.one_segment()
     if robot.n_segments != rig.n_segments:
         raise RigError(f"{rig.path}: tracker.tips names {rig.n_segments} tip sensor(s) but the robot "

@@ -18,13 +18,14 @@ from typing import Any
 
 import yaml
 
+from softenvs.registration import pneumatic_arms
+
 from .errors import RigError
 from .safety import LINK_KEYS, Limits, LimitsError
 
 __all__ = ["Rig", "RegulatorLink", "TrackerConfig", "SettleConfig", "RecordConfig", "EmulateConfig",
-           "load_rig", "rig_from_mapping", "ENV_IDS", "ROLES"]
+           "load_rig", "rig_from_mapping", "ROLES"]
 
-ENV_IDS = {"SoftPneumatic2Seg-v0": 2, "SoftPneumatic1Seg-v0": 1}
 """Envs whose robot a rig can drive, with their number of segments (tip sensors)."""
 
 ROLES = {1: ("distal_tip",), 2: ("proximal_tip", "distal_tip")}
@@ -239,8 +240,9 @@ def rig_from_mapping(doc: Any, path: str | Path | None = None) -> Rig:
     name = top.text("name", Path(path).stem if path is not None else "rig")
 
     env = top.get("env")
-    if env is not None and env not in ENV_IDS:
-        top.fail(f"must be one of {sorted(ENV_IDS)}, got {env!r}", "env")
+    arms = pneumatic_arms()  # {env id: tracked tips}: the arms this rig drives
+    if env is not None and env not in arms:
+        top.fail(f"must be one of {sorted(arms)}, got {env!r}", "env")
     model = top.get("model")
     if model is not None:
         model = _path(base_dir, top.text("model"))
@@ -279,8 +281,8 @@ def rig_from_mapping(doc: Any, path: str | Path | None = None) -> Rig:
         retries=trk.integer("retries", 2), missing_retries=trk.integer("missing_retries", 3),
         stale_after_s=trk.number("stale_after_s", 0.5),
     )
-    if env is not None and ENV_IDS[env] != n_seg:
-        top.fail(f"{env} has {ENV_IDS[env]} tip sensor(s) but tracker.tips names {n_seg}", "env")
+    if env is not None and arms[env] != n_seg:
+        top.fail(f"{env} has {arms[env]} tip sensor(s) but tracker.tips names {n_seg}", "env")
     if limits.n_channels != 3 * n_seg:
         reg.fail(f"{limits.n_channels} channels, but {n_seg} segment(s) of tracker.tips need {3 * n_seg}", "channels")
 

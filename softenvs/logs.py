@@ -160,15 +160,6 @@ def check_command_range(path, u, lo: float, hi: float, what: str, unit: str,
                          f"[{lo:g}, {hi:g}]")
 
 
-#: the units a log's columns are in, by env (the first word of the sidecar's ``units`` entries
-#: must agree: a sidecar saying kPa beside a CSV in bar is refused)
-LOG_UNITS = {
-    **{e: {"t_s": "s", "u": "bar", "positions": "mm"}
-       for e in ("SoftPneumatic2Seg-v0", "SoftPneumatic1Seg-v0", "FiberSPA-v0")},
-    "PaulSegment-v0": {"t_s": "s", "u": "ms", "positions": "mm"},
-    "TrunkArm-v0": {"t_s": "s", "u": "kPa", "positions": "mm"},
-    "ScissorDTPM-v0": {"t_s": "s", "u": "PWM", "positions": "mm"},
-}
 
 
 def read_text(path, error: type[Exception] = LogError) -> str:
@@ -195,9 +186,10 @@ def _check_separator(path, header_cells) -> None:
 def read_sidecar(side, env_id: str | None = None, units_env: str | None = None) -> dict:
     """A log's JSON sidecar, checked: a JSON object; ``format`` (if given) softenvs-log/1;
     ``env`` (if given) a known env id and, when ``env_id`` is given, that env; ``units`` (if
-    given) a mapping whose t_s/u/positions entries agree with the env's columns (LOG_UNITS of
-    ``units_env``, else of the env). One-line LogError naming the sidecar otherwise."""
-    from .registration import ENVS
+    given) a mapping whose t_s/u/positions entries agree with the env's columns (registration.log_units
+    of ``units_env``, else of the env: the first word of each entry must match, so a sidecar
+    saying kPa beside a CSV in bar is refused). One-line LogError naming the sidecar otherwise."""
+    from .registration import ENVS, log_units
 
     side = Path(side)
     try:
@@ -218,7 +210,7 @@ def read_sidecar(side, env_id: str | None = None, units_env: str | None = None) 
     if units is not None:
         if not isinstance(units, dict):
             raise LogError(f"{side}: units must be a mapping, got {units!r}")
-        want = LOG_UNITS.get(units_env or env_id or env, {})
+        want = log_units(units_env or env_id or env)
         for col, unit in want.items():
             got = units.get(col)
             if got is None:

@@ -31,7 +31,10 @@ class Robot:
     loop adapter and its hardware backend (None: none); ``rig_kind``: the softenvs-hw rig it
     runs on ("regulator": regulators + tracker; "paul", "dtpm", "trunk": the robot's own rig,
     also the alias of its data-collection protocol); ``rl_task``: the fields of
-    softenvs.agents.rl.tasks.Task (None: no reaching task)."""
+    softenvs.agents.rl.tasks.Task (None: no reaching task); ``command_unit``: the unit of a
+    log's command columns (its sidecar's ``units.u`` must agree); ``ik_pipeline``:
+    "module:Class" of the seed's learned-IK pipeline the RL benchmark compares with, or why
+    there is none (``no_ik_pipeline``)."""
 
     env: str
     kwargs: Mapping[str, Any] = field(default_factory=dict)
@@ -44,6 +47,9 @@ class Robot:
     #: per effect, imported on the kind's first registry lookup (softenvs.effects.base)
     effect_kind: str | None = None
     effect_package: str | None = None
+    command_unit: str = "bar"
+    ik_pipeline: str | None = None
+    no_ik_pipeline: str | None = None
 
     def __post_init__(self):
         object.__setattr__(self, "kwargs", MappingProxyType(dict(self.kwargs)))
@@ -63,34 +69,42 @@ class Robot:
 _PNEU = "softenvs.robots.pneumatic.env:SoftPneumaticEnv"
 _PNEU_EFFECTS = {"effect_kind": "pneumatic", "effect_package": "softenvs.effects"}
 _HW_REGULATOR = "softenvs.hw.backend:HardwareBackend"
+_IK = "softenvs.agents.rl.ik:"
 
 ENVS: dict[str, Robot] = {
     "SoftPneumatic2Seg-v0": Robot(_PNEU, {"n_segments": 2}, hardware=_HW_REGULATOR, rig_kind="regulator",
                                   rl_task={"achieved": "pos:7:10", "goal": (14, 17)},  # distal tip
-                                  **_PNEU_EFFECTS),
+                                  ik_pipeline=_IK + "Seed000SequenceIK", **_PNEU_EFFECTS),
     "SoftPneumatic1Seg-v0": Robot(_PNEU, {"n_segments": 1}, hardware=_HW_REGULATOR, rig_kind="regulator",
-                                  rl_task={"achieved": "pos:0:3", "goal": (7, 10)}, **_PNEU_EFFECTS),
+                                  rl_task={"achieved": "pos:0:3", "goal": (7, 10)},
+                                  ik_pipeline=_IK + "Seed000SequenceIK", **_PNEU_EFFECTS),
     "PaulSegment-v0": Robot("softenvs.robots.paul_segment.env:PaulSegmentEnv",
                             loop="softenvs.robots.paul_segment.loop:PaulAdapter",
                             hardware="softenvs.hw.paul:PaulHardwareBackend", rig_kind="paul",
                             rl_task={"achieved": "pos:3:6", "goal": (6, 9), "ik_low": 0.0},
                             effect_kind="paul",
-                            effect_package="softenvs.robots.paul_segment.effects"),
+                            effect_package="softenvs.robots.paul_segment.effects",
+                            command_unit="ms", ik_pipeline=_IK + "Seed001ReferenceGenerator"),
     "FiberSPA-v0": Robot("softenvs.robots.fiber_spa.env:FiberSPAEnv", hardware=_HW_REGULATOR,
                          rig_kind="regulator",
                          rl_task={"achieved": "axis:3", "goal": (7, 10), "error_key": "reward_angle",
-                                  "unit": "deg"}, **_PNEU_EFFECTS),
+                                  "unit": "deg"},
+                         ik_pipeline=_IK + "Seed004Feedforward", **_PNEU_EFFECTS),
     "TrunkArm-v0": Robot("softenvs.robots.trunk_arm.env:TrunkArmEnv",
                          loop="softenvs.robots.trunk_arm.loop:TrunkAdapter",
                          hardware="softenvs.hw.trunk:TrunkHardwareBackend", rig_kind="trunk",
                          rl_task={"achieved": "pos:14:17", "goal": (33, 36)},  # end of segment 3
-                         effect_kind="trunk", effect_package="softenvs.robots.trunk_arm.effects"),
+                         effect_kind="trunk", effect_package="softenvs.robots.trunk_arm.effects",
+                         command_unit="kPa",
+                         no_ik_pipeline="seed 003 learns proprioception (sensors -> "
+                                        "configuration), not IK"),
     "ScissorDTPM-v0": Robot("softenvs.robots.scissor_dtpm.env:ScissorDTPMEnv",
                             loop="softenvs.robots.scissor_dtpm.loop:DtpmAdapter",
                             hardware="softenvs.hw.dtpm:DtpmHardwareBackend", rig_kind="dtpm",
                             rl_task={"achieved": "pos:0:2", "goal": (5, 7)},  # platform midpoint
                             effect_kind="dtpm",
-                            effect_package="softenvs.robots.scissor_dtpm.effects"),
+                            effect_package="softenvs.robots.scissor_dtpm.effects",
+                            command_unit="PWM", ik_pipeline=_IK + "Seed002LearnedKinematics"),
 }
 
 
@@ -131,6 +145,20 @@ def _gym_register(env_id: str, entry: Robot) -> None:
                      max_episode_steps=entry.max_episode_steps)
 
 
+def pneumatic_arms() -> dict[str, int]:
+    """{env id: segments} of the entries that are the flagship's env class (SoftPneumaticEnv)
+    with a given ``n_segments``: the arms the regulator rig and the seed-000 sweeps drive with
+    one tracked tip per segment."""
+    return {e: int(r.kwargs["n_segments"]) for e, r in ENVS.items()
+            if r.env == _PNEU and "n_segments" in r.kwargs}
+
+
+def log_units(env_id: str) -> dict[str, str]:
+    """The units of a log's columns for ``env_id`` (empty for an unknown id)."""
+    r = ENVS.get(env_id)
+    return {} if r is None else {"t_s": "s", "u": r.command_unit, "positions": "mm"}
+
+
 def loop_robot(env_id: str):
     """The nominal robot spec that replay/compare/calibrate/diagnose use for ``env_id``.
 
@@ -165,4 +193,5 @@ def register_envs() -> None:
 
 
 __all__ = ["Robot", "ENVS", "resolve", "robot", "hardware_for", "adapter_class", "register",
-           "register_envs", "loop_robot", "loop_effect_defaults", "loop_env_ids"]
+           "register_envs", "loop_robot", "loop_effect_defaults", "loop_env_ids",
+           "pneumatic_arms", "log_units"]

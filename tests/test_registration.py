@@ -95,3 +95,37 @@ def test_a_new_robot_is_one_entry():
         ENVS.pop(new, None)
         gym.registry.pop(new, None)
     assert new not in loop.ADAPTERS and new not in TASKS
+
+
+def test_per_robot_tables_come_from_the_entries():
+    """The log units, the regulator rig's and the sweeps' arms and the RL bench's seed
+    pipelines are read from the registration entries: a throwaway three-segment arm registered
+    with one line is on the rig and in the sweeps, with bar logs and no IK pipeline."""
+    from softenvs.agents.rl.bench import NO_SEED_PIPELINE
+    from softenvs.agents.rl.ik import SEED_PIPELINES, Seed001ReferenceGenerator
+    from softenvs.agents.sweeps.data import make_simulator
+    from softenvs.hw.rig import rig_from_mapping
+    from softenvs.logs import LogError, read_sidecar
+    from softenvs.registration import log_units, pneumatic_arms
+
+    assert log_units("PaulSegment-v0")["u"] == "ms" and log_units("TrunkArm-v0")["u"] == "kPa"
+    assert SEED_PIPELINES["PaulSegment-v0"] is Seed001ReferenceGenerator
+    assert SEED_PIPELINES["TrunkArm-v0"] is None and "TrunkArm-v0" in NO_SEED_PIPELINE
+    assert pneumatic_arms() == {"SoftPneumatic2Seg-v0": 2, "SoftPneumatic1Seg-v0": 1}
+    new = "ThrowawayArm3-v0"
+    try:
+        register(new, Robot("softenvs.robots.pneumatic.env:SoftPneumaticEnv", {"n_segments": 3}))
+        assert pneumatic_arms()[new] == 3 and log_units(new)["u"] == "bar"
+        assert new in SEED_PIPELINES and SEED_PIPELINES[new] is None
+        doc = {"name": "two-tip", "env": new,
+               "regulator": {"port": "/dev/null", "channels": 6, "min_bar": 0.0, "max_bar": 1.6},
+               "tracker": {"port": "/dev/null", "base": "0B",
+                           "tips": {"proximal_tip": "0C", "distal_tip": "0A"}}}
+        with pytest.raises(Exception, match=f"{new} has 3 tip sensor"):  # the rig knows it
+            rig_from_mapping(doc)
+        with pytest.raises(ValueError, match="must be one of"):
+            make_simulator(new + "x", [])
+    finally:
+        ENVS.pop(new, None)
+        gym.registry.pop(new, None)
+    assert new not in pneumatic_arms()

@@ -40,15 +40,16 @@ from dataclasses import dataclass, field  # noqa: E402
 
 import numpy as np  # noqa: E402
 
+from softenvs.registration import ENVS  # noqa: E402
+
 from .tasks import TASKS  # noqa: E402
 
 QUICK_ENVS = ("SoftPneumatic1Seg-v0", "PaulSegment-v0")
 ALL_ENVS = tuple(TASKS)  # every registered env with a reaching task (softenvs.registration)
 
 
-# why an env has no seed learned-IK row
-NO_SEED_PIPELINE = {"TrunkArm-v0": "seed 003 learns proprioception (sensors -> configuration), "
-                                   "not IK"}
+# why an env has no seed learned-IK row (its registration entry says)
+NO_SEED_PIPELINE = {e: r.no_ik_pipeline for e, r in ENVS.items() if r.no_ik_pipeline}
 
 
 @dataclass

@@ -14,7 +14,11 @@ a policy, fitted on the same log converted to the seed's units (mm, bar, ms, us,
 
 from __future__ import annotations
 
+from collections.abc import Mapping
+
 import numpy as np
+
+from softenvs.registration import ENVS, resolve
 
 from .tasks import RLTask, make_env, task_for
 
@@ -268,12 +272,19 @@ class Seed004Feedforward(SeedPipeline):
         return self.model_.predict(config_to_q(th, ph))[0]
 
 
-# env -> the seed pipeline compared with the RL learners (None: the seed learns no IK)
-SEED_PIPELINES = {
-    "SoftPneumatic1Seg-v0": Seed000SequenceIK,
-    "SoftPneumatic2Seg-v0": Seed000SequenceIK,
-    "PaulSegment-v0": Seed001ReferenceGenerator,
-    "ScissorDTPM-v0": Seed002LearnedKinematics,
-    "FiberSPA-v0": Seed004Feedforward,
-    "TrunkArm-v0": None,  # seed 003 learns proprioception (sensors -> configuration), not IK
-}
+class _SeedPipelines(Mapping):
+    """env id -> the seed pipeline compared with the RL learners (None: the seed learns no IK),
+    read from each registration entry (softenvs.registration.Robot.ik_pipeline) on access."""
+
+    def __getitem__(self, env_id: str):
+        r = ENVS[env_id]
+        return None if r.ik_pipeline is None else resolve(r.ik_pipeline)
+
+    def __iter__(self):
+        return iter(ENVS)
+
+    def __len__(self) -> int:
+        return len(ENVS)
+
+
+SEED_PIPELINES = _SeedPipelines()

@@ -72,14 +72,14 @@ def _seed(s):
 
 
 def _common(p: argparse.ArgumentParser, out: str) -> None:
-    from .data import ENVS
+    from softenvs.registration import pneumatic_arms
 
     p.add_argument("--address", default=None,
                    help="Ray cluster to join (HOST:PORT or 'auto'); default: start a local one")
     p.add_argument("--num-cpus", type=_positive_int("--num-cpus"), default=None,
                    help="CPUs of the local instance (default: all); ignored with --address")
     p.add_argument("--out", default=out, help=f"output folder (default {out})")
-    p.add_argument("--env", default="SoftPneumatic1Seg-v0", choices=sorted(ENVS))
+    p.add_argument("--env", default="SoftPneumatic1Seg-v0", choices=sorted(pneumatic_arms()))
     p.add_argument("--effects", nargs="*", default=["hysteresis"], metavar="NAME",
                    help="effect names of the synthesised logs (default: hysteresis)")
     p.add_argument("--n-commands", type=_positive_int("--n-commands"), default=None,

@@ -25,9 +25,8 @@ from pathlib import Path
 import numpy as np
 
 from softenvs.logs import Log, load_log
+from softenvs.registration import pneumatic_arms
 
-# env id -> number of segments (the synthesisable seed-000 robots)
-ENVS = {"SoftPneumatic1Seg-v0": 1, "SoftPneumatic2Seg-v0": 2}
 
 
 def make_simulator(env: str, effects):
@@ -37,9 +36,10 @@ def make_simulator(env: str, effects):
     from softenvs.robots.pneumatic.spec import RobotSpec, one_segment
     from softenvs.sim.simulator import Simulator
 
-    if env not in ENVS:
-        raise ValueError(f"env must be one of {sorted(ENVS)}, got {env!r}")
-    robot = RobotSpec() if ENVS[env] == 2 else one_segment()
+    arms = pneumatic_arms()  # env id -> segments: the synthesisable seed-000 robots
+    if env not in arms:
+        raise ValueError(f"env must be one of {sorted(arms)}, got {env!r}")
+    robot = RobotSpec() if arms[env] == 2 else one_segment()
     return Simulator(robot, parse_effects(effects if isinstance(effects, dict)
                                           else list(effects), robot))
 
@@ -246,5 +246,5 @@ def generate_datasets(specs, out_dir) -> list:
     return out
 
 
-__all__ = ["ENVS", "DataSpec", "Prepared", "make_simulator", "synth_log", "cached_log",
+__all__ = ["DataSpec", "Prepared", "make_simulator", "synth_log", "cached_log",
            "hold_rows", "prepare", "execute_holds", "heldout_rmse", "generate_datasets"]

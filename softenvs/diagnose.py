@@ -30,7 +30,7 @@ from . import verdict
 from .effects import REGISTRY, registry_for
 from .fit import Calibrator, FitResult, noise_floor_mm, rmse, start_from
 from .logs import Log
-from .parallel import drive, map_keyed, map_unordered
+from .parallel import drive, drive_many, map_unordered
 
 def candidates_for(robot) -> list[str]:
     """The effects diagnose can try on ``robot``: its kind's registry (built-in and plugin
@@ -302,21 +302,12 @@ def diagnose_many(calls, processes: int = 2, ray: str | None = None,
             progress(i, None, f"fitting the current model of log {i + 1}/{len(steps)}")
         jobs.append(next(s))
     total = len(steps) + sum(map(len, jobs))
-    results = [[] for _ in steps]
-    items = [(i, j) for i, js in enumerate(jobs) for j in js]
-    for done, (i, r) in enumerate(map_keyed(_fit_candidate, items, processes, ray), 1):
-        results[i].append(r)
+
+    def done(k, i, r):
         if progress:
-            progress(len(steps) + done, total, f"log {i + 1}: fitted + {r[0]}")
-    out = []
-    for s, r in zip(steps, results):
-        try:
-            s.send(r)
-        except StopIteration as e:
-            out.append(e.value)
-        else:
-            raise RuntimeError("diagnose_steps yielded its jobs twice")
-    return out
+            progress(len(steps) + k, total, f"log {i + 1}: fitted + {r[0]}")
+
+    return drive_many(steps, jobs, _fit_candidate, processes, ray, done)
 
 
 def diagnose_steps(log: Log, env: str, robot, model_effects: dict | None = None,

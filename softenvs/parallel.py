@@ -219,5 +219,27 @@ def drive(steps, run):
     raise RuntimeError("the steps yielded their jobs twice")
 
 
-__all__ = ["map_unordered", "map_keyed", "session", "check_address", "drive", "ParallelError",
+def drive_many(steps, jobs, fn, processes: int = 2, ray: str | None = None, on_result=None):
+    """Several generators of ``drive``'s kind whose jobs (``jobs[i]``: the list that ``steps[i]``
+    yielded) go to one map_keyed batch; ``on_result(done, i, result)`` after each result.
+    Returns what each generator returns, in order."""
+    results = [[] for _ in steps]
+    items = [(i, j) for i, js in enumerate(jobs) for j in js]
+    for done, (i, r) in enumerate(map_keyed(fn, items, processes, ray), 1):
+        results[i].append(r)
+        if on_result is not None:
+            on_result(done, i, r)
+    out = []
+    for s, r in zip(steps, results):
+        try:
+            s.send(r)
+        except StopIteration as e:
+            out.append(e.value)
+        else:
+            raise RuntimeError("the steps yielded their jobs twice")
+    return out
+
+
+__all__ = ["map_unordered", "map_keyed", "session", "check_address", "drive", "drive_many",
+           "ParallelError",
            "LOCAL", "INSTALL", "THREAD_ENV"]

@@ -64,7 +64,7 @@ from scipy.optimize import OptimizeResult, least_squares
 
 from .. import verdict
 from ..effects.base import Effect
-from ..parallel import drive, map_keyed, map_unordered
+from ..parallel import drive, drive_many, map_unordered
 
 
 @dataclass(frozen=True)
@@ -593,20 +593,7 @@ def diagnose_many(calls, processes: int = 2, ray: str | None = None) -> list[tup
     to softenvs.parallel at once; each diagnosis is the one ``diagnose`` gives. Returns
     [(doc, extras)] in calls' order."""
     steps = [diagnose_steps(*args, **kwargs) for args, kwargs in calls]
-    jobs = [next(s) for s in steps]
-    results = [[] for _ in steps]
-    items = [(i, j) for i, js in enumerate(jobs) for j in js]
-    for i, r in map_keyed(_fit_candidate, items, processes, ray):
-        results[i].append(r)
-    out = []
-    for s, r in zip(steps, results):
-        try:
-            s.send(r)
-        except StopIteration as e:
-            out.append(e.value)
-        else:
-            raise RuntimeError("diagnose_steps yielded its jobs twice")
-    return out
+    return drive_many(steps, [next(s) for s in steps], _fit_candidate, processes, ray)
 
 
 def diagnose_steps(log, adapter, model_effects: dict | None = None,

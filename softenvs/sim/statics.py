@@ -64,6 +64,11 @@ class StaticSolver:
         self._B = None  # actuator map, read on the first solve
         self._anchor = None  # last converged (q, tau, k): start of the load continuation
         self._lu = None  # the last LU factors of diag(k) - G, with their k and pose
+        #: start a solve warm-started at the last answer on the last LU factors when its pose
+        #: and stiffness are near theirs (K_RTOL, Q_NEAR). Off by default: the answer (within
+        #: tol) then depends on what was solved before, and results must be reproducible bit
+        #: for bit whatever ran earlier in the process (diagnoses in a pool or alone)
+        self.reuse_factors = False
         self._sol = None  # the last solve's answer and MuJoCo's bias force there
         self._sol_bias = None
         self.iterations = 0  # Newton/Broyden steps of the last solve (all sub-steps)
@@ -226,8 +231,8 @@ class StaticSolver:
         data holds the kinematics of the returned q.
 
         Broyden steps (Kelley's inverse-update form, the steps stored) on the last LU factors
-        while k is near theirs (K_RTOL) and q too (Q_NEAR) or ``chord`` (q is the last answer),
-        else on an exact Newton step's at q, while each full
+        if ``chord`` and k and q are near theirs (K_RTOL, Q_NEAR), else on an exact Newton
+        step's at q, while each full
         step contracts |r|_K by CHORD_RATE or better; a slower or shortened step re-linearises
         at the new pose, one that does not lower |r|_K at the old pose. Newton steps backtrack
         until |r|_K drops (Armijo)."""
@@ -239,9 +244,9 @@ class StaticSolver:
         if nr < n_conv or (nr < n_far and abs(r).max() < tol):
             return q
         lu = None
-        if self._lu is not None:
+        if chord and self._lu is not None:
             lu_, piv_, k_lu, q_lu = self._lu
-            if ((chord or abs(q - q_lu).max() < Q_NEAR)
+            if (abs(q - q_lu).max() < Q_NEAR
                     and (k_lu is self._k or (abs(self._k - k_lu) <= K_RTOL * abs(k_lu)).all())):
                 lu, piv = lu_, piv_
         rate2 = CHORD_RATE ** 2
@@ -315,10 +320,9 @@ class StaticSolver:
         """Equilibrium configuration for the controls in data.ctrl, warm-started at q0.
 
         Warm-started at the last answer (the same array), its residual comes from the bias
-        force MuJoCo gave there and the stiffness and controls now, without a MuJoCo pass, and
-        the last LU factors serve while the stiffness is near theirs. From any other q0 they
-        only serve near their pose, so a solve from rest after a seeded reset repeats itself
-        whatever was solved far from there before."""
+        force MuJoCo gave there and the stiffness and controls now, without a MuJoCo pass
+        (bit for bit the residual a pass would give). The first linearisation is taken at q0
+        (unless ``reuse_factors``), so the answer depends on q0 and the load only."""
         warm_last = q0 is not None and q0 is self._sol
         q = np.array(self.d.qpos, dtype=float) if q0 is None else np.asarray(q0, dtype=float)
         self.iterations = self.linearisations = self.substeps = 0
@@ -336,8 +340,8 @@ class StaticSolver:
             warm_last = False
         r0 = None
         if warm_last:  # data still holds its kinematics: a converged r0 is re-checked below
-            r0 = tau - k * (q - self._qspring) - self._sol_bias
-        sol = self._newton(q, tau, r0, chord=warm_last)
+            r0 = (tau + k * self._qspring) - k * q - self._sol_bias  # as _res rounds it
+        sol = self._newton(q, tau, r0, chord=self.reuse_factors and warm_last)
         if sol is q and r0 is not None:
             sol = self._newton(q, tau)  # r0 from the cache said converged: MuJoCo decides
         if sol is None:

@@ -76,7 +76,8 @@ def test_rounds_follow_the_verdict_and_stop_where_they_should():
 
 # ------------------------------------------------------ hidden pairs and a triple, both sims
 # the (simulator, hidden effects) runs checked so far (docs/loop.md, 'Several effects')
-RUNS = [("ours", ("drift", "stiffening"))]
+RUNS = [("ours", ("creep", "hysteresis")), ("foreign", ("creep", "hysteresis")),
+        ("ours", ("drift", "stiffening")), ("foreign", ("drift", "stiffening"))]
 
 
 @pytest.mark.slow

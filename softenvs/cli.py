@@ -174,10 +174,10 @@ def _run_with_bar(text, fn, *a, **kw):
     if not _interactive():
         with _Lines(text) as lines:
             return fn(*a, progress=lines.cb, **kw)
-    from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
-    with Progress(TextColumn("{task.description}"), BarColumn(), TextColumn("{task.completed}/"
-                  "{task.total}"), TimeElapsedColumn(), transient=True) as p:
+    with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
+                  TimeElapsedColumn(), transient=True) as p:  # "n/?" while the total is unknown
         task = p.add_task(text, total=None)
 
         def cb(done, total, label):

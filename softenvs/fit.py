@@ -359,7 +359,9 @@ class Calibrator:
         robot, effects, _ = self.build(x, grid_choice)
         self.n_evals += 1
         if self.progress:
-            self.progress(self.n_evals, self.max_nfev, "model evaluations")
+            # no total: max_nfev bounds the trust-region steps, not the finite-difference
+            # Jacobian columns, so a total from it would be overrun (and its ETA wrong)
+            self.progress(self.n_evals, None, "model evaluations")
         out = []
         for i, lg in enumerate(self.logs):  # replay_static resets the effect states per log
             pos, self._warm[i] = replay_static(Simulator(robot, effects), lg.t, lg.u,

@@ -147,7 +147,9 @@ def page(title: str, sections: list[tuple[str, str]]) -> str:
     body = "".join(f"<h2>{html.escape(h)}</h2>{c}" for h, c in sections)
     return (f"<!doctype html><html><head><meta charset='utf-8'><title>{html.escape(title)}</title>"
             "<style>body{font-family:sans-serif;max-width:1100px;margin:auto}table{border-collapse:"
-            "collapse}td,th{border:1px solid #ccc;padding:3px 8px}img{max-width:100%}</style>"
+            "collapse}td,th{border:1px solid #ccc;padding:3px 8px}img{max-width:100%}"
+            # a command line (long paths, --plugin FILE) wraps instead of widening the page
+            "pre{white-space:pre-wrap;overflow-wrap:anywhere}</style>"
             f"</head><body><h1>{html.escape(title)}</h1>{body}</body></html>")
 
 

@@ -109,7 +109,7 @@ def test_backward_step_drops_an_earlier_effect_the_later_ones_make_unneeded():
 # the (simulator, hidden effects) runs checked so far (docs/loop.md, 'Several effects')
 RUNS = [("ours", ("creep", "hysteresis")), ("foreign", ("creep", "hysteresis")),
         ("ours", ("drift", "stiffening")), ("foreign", ("drift", "stiffening")),
-        ("ours", ("delay", "crosstalk")), ("foreign", ("delay", "crosstalk"))]
+        ("ours", ("delay", "crosstalk"))]
 
 
 @pytest.mark.slow

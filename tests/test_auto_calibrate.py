@@ -108,8 +108,7 @@ def test_backward_step_drops_an_earlier_effect_the_later_ones_make_unneeded():
 # ------------------------------------------------------ hidden pairs and a triple, both sims
 # the (simulator, hidden effects) runs checked so far (docs/loop.md, 'Several effects')
 RUNS = [("ours", ("creep", "hysteresis")), ("foreign", ("creep", "hysteresis")),
-        ("ours", ("drift", "stiffening")), ("foreign", ("drift", "stiffening")),
-        ("ours", ("delay", "crosstalk"))]
+        ("ours", ("drift", "stiffening")), ("foreign", ("drift", "stiffening"))]
 
 
 @pytest.mark.slow

@@ -424,9 +424,7 @@ def auto_calibrate(log: Log, env: str, robot, effects: dict | None = None,
     """Add effects one at a time, driven by the verdict (softenvs.autocal.forward_select): each
     round diagnoses the current model, stops at ``explained`` or ``unexplained``, else adds the
     verdict's top candidate when its improvement is significant (95 % CI lower bound > 0) and the
-    full refit lowers held-out error by more than min_gain (fraction); after each addition, each
-    earlier effect is refitted out once and dropped when the error rises by no more than min_gain
-    (the backward step; the round's ``removed``).
+    full refit lowers held-out error by more than min_gain (fraction).
 
     candidates / screen: as diagnose's (which effects each round may try). Returns (final
     FitResult, rounds: [softenvs.autocal.ROUND_KEYS], errors in mm). Each round's verdict uses
@@ -454,14 +452,8 @@ def auto_calibrate(log: Log, env: str, robot, effects: dict | None = None,
         return fit_model(log, env, robot, **kw, train_fraction=train_fraction,
                          progress=progress)
 
-    def fit_without(f, name):
-        kw = start_from(f)
-        del kw["effects"][name]
-        return fit_model(log, env, robot, **kw, train_fraction=train_fraction,
-                         progress=progress)
-
     return forward_select(fit, diag, fit_with, lambda f: f.heldout_rmse_mm, min_gain=min_gain,
-                          max_rounds=max_rounds, unit="mm", fit_without=fit_without)
+                          max_rounds=max_rounds, unit="mm")
 
 
 __all__ = ["diagnose", "auto_calibrate", "auto_floor_mm", "signatures", "noise_floor_mm", "data_checks", "candidates_for",

@@ -74,37 +74,6 @@ def test_rounds_follow_the_verdict_and_stop_where_they_should():
     assert fit == 1.0 and rounds[0]["kept"] is False and "does not fall" in rounds[0]["stop"]
 
 
-def test_backward_step_drops_an_earlier_effect_the_later_ones_make_unneeded():
-    """Stub loop, the fit a frozenset of effects: 'a' stands in for 'b' alone; once 'b' and 'c'
-    are in, 'a' adds nothing, so round 3's backward step drops it (one refit per earlier effect,
-    from the current fit); 'c' is kept because leaving it out raises the error."""
-    err = {frozenset(): 1.0, frozenset("a"): 0.5, frozenset("ac"): 0.3, frozenset("abc"): 0.1,
-           frozenset("bc"): 0.1005, frozenset("ab"): 0.4, frozenset("c"): 0.6, frozenset("b"): 0.5}
-    da, dc, db = (_doc("partial", [("a", 0.5, [0.4, 0.6])]),
-                  _doc("effect", [("c", 0.4, [0.3, 0.5])]),
-                  _doc("effect", [("b", 0.6, [0.5, 0.7])]))
-    docs = iter([da, dc, db, _doc("explained", [])])
-    tried = []
-
-    def without(f, n):
-        tried.append((sorted(f), n))
-        return f - {n}
-    fit, rounds = forward_select(frozenset(), lambda f: next(docs), lambda f, n: f | {n},
-                                 lambda f: err[f], fit_without=without)
-    assert [r["added"] for r in rounds] == ["a", "c", "b", None]
-    assert tried == [(["a", "c"], "a"), (["a", "b", "c"], "a"), (["b", "c"], "c")]
-    assert rounds[1]["removed"] == [] and rounds[0]["removed"] == []
-    assert rounds[2]["removed"] == [{"effect": "a", "before": 0.1, "after": 0.1005}]
-    assert fit == frozenset("bc") and rounds[-1]["stop"].startswith("explained")
-    assert "- a (held-out 0.1 -> 0.1005 mm without it)" in round_line(rounds[2])
-
-    # a dropped effect named again by the verdict stops the selection instead of cycling
-    docs = iter([da, dc, db, _doc("effect", [("a", 0.1, [0.05, 0.2])])])
-    fit, rounds = forward_select(frozenset(), lambda f: next(docs), lambda f, n: f | {n},
-                                 lambda f: err.get(f, 0.09), fit_without=without)
-    assert fit == frozenset("bc") and "not added again" in rounds[-1]["stop"]
-
-
 # ------------------------------------------------------ hidden pairs and a triple, both sims
 # the (simulator, hidden effects) runs checked so far (docs/loop.md, 'Several effects')
 RUNS = [("ours", ("creep", "hysteresis")), ("foreign", ("creep", "hysteresis")),
@@ -119,9 +88,6 @@ def test_auto_adds_every_hidden_effect_and_nothing_else(sim, hidden, tmp_path):
     for r in rounds:
         print(f"measured: {sim} {'+'.join(hidden)}: {round_line(r)}")
     kept = [r["added"] for r in rounds if r["kept"]]
-    removed = [x["effect"] for r in rounds for x in r["removed"]]
-    for x in removed:
-        kept.remove(x)
     assert sorted(kept) == sorted(hidden), rounds
     assert sorted(e.name for e in fit.effects) == sorted(hidden)
     assert all(r["improvement_ci95"][0] > 0 for r in rounds if r["kept"])

@@ -186,8 +186,7 @@ def train(env_id: str, algo: str = "ppo", total_timesteps: int = 1000, seed: int
                     callback=curve)
     finally:
         wall = time.time() - t0
-        if n_envs > 1:
-            env.close()
+        env.close()  # the saved model and its provenance need no env
     model.curve_ = [] if curve is None else curve.points
     tb_dir = Path(model.logger.get_dir()).name  # {name}_K: SB3 numbers repeated runs
     path = logdir / f"{name}.zip"
@@ -203,8 +202,6 @@ def train(env_id: str, algo: str = "ppo", total_timesteps: int = 1000, seed: int
             "wall_s": round(wall, 2), "policy": path.name,
             "tensorboard": tb_dir, "n_envs": int(n_envs), "curve": model.curve_}
     (logdir / f"{name}.json").write_text(json.dumps(prov, indent=2, default=str))
-    if n_envs == 1:
-        env.close()
     return model, path
 
 

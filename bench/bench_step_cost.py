@@ -111,11 +111,11 @@ def breakdown(env_id: str, n_steps: int, seed: int = 0) -> dict:
             sim.q = sim.solver.solve(sim.q)
             sim._last_key = key
             t.append(CLOCK())
-            env._get_obs(noisy=True)
+            env._get_obs()
             t.append(CLOCK())
             _, terms = env._reward()
             t.append(CLOCK())
-            _ = {**terms, **env._info_common()}
+            _ = {**terms, **env._info()}
             t.append(CLOCK())
             acc += np.diff(t)
         since_reset += len(acts)

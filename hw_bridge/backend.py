@@ -2,7 +2,7 @@
 
 ``gym.make("SoftPneumatic2Seg-v0", backend="hardware", rig=FILE)`` builds a
 :class:`HardwareBackend` with :meth:`HardwareBackend.from_rig`; the env then drives it exactly
-like the simulator (softenvs.envs.base.BACKEND_PROTOCOL):
+like the simulator (it is a softenvs.envs.base.Backend):
 
 - ``command(u)`` sends pressures (bar) through :class:`~softenvs.hw.regulator.RegulatorDriver`
   (clamped to the rig's limits); ``commanded`` is what was sent, in whole mbar;

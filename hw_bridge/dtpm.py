@@ -372,31 +372,28 @@ def ping_until(dev, connect_timeout_s: float, protocol_name: str) -> protocol.Me
 
 # ---------------------------------------------------------------------------------- backend
 
-class _Meas:
-    noise_m = 0.0
-    load_noise_kg = 0.0
-
-
 class DtpmHardwareBackend(RigBackend):
     """The DTPM rig with the interface ``ScissorDTPMEnv`` uses of ``ScissorSim``.
 
     ``command(pwm)`` sends us (clamped); ``advance(dt)`` waits; ``solve_static()`` reads the encoders
     and the load; ``observe()`` gives (platform (X, Y) m, encoder angles rad, load kg), the platform
     from the measured angles by the seed's forward kinematics eq. (1)-(3) (the rig has no platform
-    tracker: the paper computes it the same way). ``reset`` commands ``settle.home_us`` and waits
-    ``rest_s``. ``model``/``data``: a nominal ScissorSim at the commanded pulse widths (rendering).
-    Failures are raised with the rig's name and call; the servos hold (module docstring).
+    tracker: the paper computes it the same way); ``tip_poses()`` that platform midpoint. ``reset``
+    commands ``settle.home_us`` and waits ``rest_s``. ``model``/``data``: a nominal ScissorSim at the
+    commanded pulse widths (rendering). Failures are raised with the rig's name and call; the servos
+    hold (module docstring).
     """
 
     def __init__(self, rig: DtpmRig, robot=None) -> None:
         from softenvs.robots.scissor_dtpm import spec as dspec
         from softenvs.robots.scissor_dtpm.sim import ScissorSim
+        from softenvs.sim.measurement import Measurement
 
         self.rig = rig
         self.robot = robot if robot is not None else dspec.RobotSpec()
         self._nominal = ScissorSim(self.robot, [])
         self.model, self.data = self._nominal.model, self._nominal.data
-        self.measurement = _Meas()
+        self.measurement = Measurement(noise_m=0.0)  # measured poses carry their own noise
         self.nu = 2
         self.effects: list = []
         self.rng = np.random.default_rng(0)
@@ -473,6 +470,11 @@ class DtpmHardwareBackend(RigBackend):
         from softenvs.robots.scissor_dtpm import kinematics as K
 
         return np.asarray(K.forward_kinematics(*self._reading.angles_rad, point="center"), float)
+
+    def tip_poses(self) -> tuple[np.ndarray, np.ndarray]:
+        """Backend protocol: the platform midpoint of the last reading as one tracked point, pos
+        (1, 3) = (X, Y, 0) m in frame {B}, rot (1, 3, 3) the identity (the platform translates)."""
+        return np.r_[self.platform_position(), 0.0][None], np.eye(3)[None]
 
     def load_reading(self) -> float:
         return self._reading.load_kg

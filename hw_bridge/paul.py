@@ -320,10 +320,6 @@ class PaulCamera:
 
 # ---------------------------------------------------------------------------------- backend
 
-class _Meas:
-    noise_m = 0.0
-
-
 class PaulHardwareBackend(RigBackend):
     """The PAUL rig with the interface ``PaulSegmentEnv`` uses of ``PaulSimulator``.
 
@@ -340,12 +336,13 @@ class PaulHardwareBackend(RigBackend):
     def __init__(self, rig: PaulRig, robot=None) -> None:
         from softenvs.robots.paul_segment import spec as pspec
         from softenvs.robots.paul_segment.sim import PaulSimulator
+        from softenvs.sim.measurement import Measurement
 
         self.rig = rig
         self.robot = robot if robot is not None else pspec.RobotSpec()
         self._nominal = PaulSimulator(self.robot, [])
         self.model, self.data = self._nominal.model, self._nominal.data
-        self.measurement = _Meas()
+        self.measurement = Measurement(noise_m=0.0)  # measured poses carry their own noise
         self.nu = 3
         self.effects: list = []
         self.rng = np.random.default_rng(0)

@@ -15,7 +15,7 @@ voltages, sampled together.
   1 mbar is the wire's resolution; nothing but 0 is ever sent on them). Limits are enforced in
   the bridge: invalid input (NaN, inf, wrong type or length) raises ``CommandError`` and sends
   nothing; out-of-range values are clipped with a ``ClampWarning`` (1 kPa = 10 mbar).
-- :class:`TrunkHardwareBackend`: the env backend (``softenvs.envs.base.BACKEND_PROTOCOL`` plus
+- :class:`TrunkHardwareBackend`: the env backend (a ``softenvs.envs.base.Backend`` plus
   what ``TrunkArmEnv`` reads of ``TrunkSimulator``: ``voltages``, ``resistance``,
   ``strip_lengths``, ``configuration``, ``frame_poses``).
 - :class:`TrunkEmulatedRig`: a manifold emulator (pty) and a NatNet emulator (loopback UDP)
@@ -292,12 +292,6 @@ def _quat_to_mat(q) -> np.ndarray:
     return R.reshape(3, 3)
 
 
-class _NoNoise:
-    noise_m = 0.0
-    translation_m = np.zeros(3)
-    rotvec_rad = np.zeros(3)
-
-
 class TrunkHardwareBackend(HeldSetpoint, RigBackend):
     """The trunk arm rig with the interface ``TrunkArmEnv`` uses of ``TrunkSimulator``.
 
@@ -318,6 +312,7 @@ class TrunkHardwareBackend(HeldSetpoint, RigBackend):
     def __init__(self, rig: TrunkRig, robot=None) -> None:
         from softenvs.robots.trunk_arm import spec as tspec
         from softenvs.robots.trunk_arm.sim import TrunkSimulator
+        from softenvs.sim.measurement import Measurement
 
         self.rig = rig
         self.robot = robot if robot is not None else tspec.RobotSpec()
@@ -327,7 +322,7 @@ class TrunkHardwareBackend(HeldSetpoint, RigBackend):
         self._nominal = TrunkSimulator(self.robot, [])
         self._nominal.reset(np.random.default_rng(0))
         self.model, self.data = self._nominal.model, self._nominal.data
-        self.measurement = _NoNoise()
+        self.measurement = Measurement(noise_m=0.0)  # measured poses carry their own noise
         self.nu = N_CHAMBERS
         self.effects: list = []
         self.rng = np.random.default_rng(0)

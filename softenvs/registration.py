@@ -116,7 +116,8 @@ def robot(env_id: str) -> Robot:
 
 
 def hardware_for(env_id: str) -> str:
-    """"module:Class" of the hardware backend of ``env_id`` (for envs/base.select_backend)."""
+    """"module:Class" of the hardware backend of ``env_id`` (for envs/base.SoftRobotEnv on
+    ``backend="hardware"``)."""
     r = robot(env_id)
     if r.hardware is None:
         raise ValueError(f"{env_id} has no hardware backend")

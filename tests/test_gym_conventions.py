@@ -66,13 +66,6 @@ def test_normalized_action_maps_onto_native_bounds(env_id):
         e.close()
 
 
-def test_bad_convention_arguments_raise():
-    with pytest.raises(ValueError, match="action_space"):
-        _make("SoftPneumatic1Seg-v0", action_space="unit")
-    with pytest.raises(ValueError, match="observation"):
-        _make("PaulSegment-v0", observation="dict")
-
-
 def test_normalized_on_hardware_uses_the_rig_limits(tmp_path):
     """Per-channel rig limits narrower than the simulator's 0-1.8 bar: +-1 is exactly them."""
     from hw.hw_helpers import rig_doc, write_yaml

@@ -1,40 +1,105 @@
 """Base class of the soft-robot environments (the shape of Gymnasium's MujocoEnv).
 
-The base owns the simulator backend (``model``, ``data``, ``settle_time``, rendering, seeding,
-effect configuration); subclasses implement the task block: spaces, ``_get_obs``, ``_reward``,
-``_sample_goal``. Step modes: ``"quasistatic"`` applies the command, lets ``settle_time`` pass and
-returns the static equilibrium (the seeds' protocol); ``"dynamic"`` holds the command for
-``control_period`` seconds of time-stepped physics. Effect states evolve in both.
+The base owns the episode: ``reset`` (seeding, the backend back to rest, the reset state),
+``step`` (the action checks, clipping and normalisation, the command sent in the step mode, the
+``(obs, reward, terminated, truncated, info)`` tuple; episodes never terminate, ``TimeLimit``
+truncates them), the ``backend=`` / ``rig=`` / ``model=`` argument checks and the backend itself
+(a :class:`Backend`: ``model``, ``data``, ``settle_time``, rendering, closing). A robot's env
+supplies its spaces and these hooks:
+
+- ``_get_obs()``: the flat observation vector of the backend's current state (noise as the env
+  is configured), remembering what ``_reward`` and ``_achieved_goal`` need;
+- ``_reward()``: ``(reward, terms)``, ``terms`` the info entries of the reward (``reward_*``,
+  ``is_success``);
+- ``_sample_goal()``: a new target from ``self.np_random``; ``_reset_model()``: the reset state
+  after the backend's ``reset(rng)`` (default: ``self.goal = self._sample_goal()``, then
+  ``solve_static()``);
+- ``_info()``: the rest of ``info`` (default: applied/commanded pressures in bar, effect states,
+  time);
+- ``_advance_backend(a)``: where a robot's command path differs from the default (quasi-static:
+  ``command``, ``advance(settle_time)``, ``solve_static``; dynamic: ``step_dynamic`` then
+  ``mj_forward``);
+- ``_achieved_goal()`` for ``observation="goal"``.
+
+Step modes: ``"quasistatic"`` applies the command, lets ``settle_time`` pass and returns the
+static equilibrium (the seeds' protocol); ``"dynamic"`` holds the command for ``control_period``
+seconds of time-stepped physics. Effect states evolve in both.
 """
 
 from __future__ import annotations
 
 import warnings
-from typing import Any
+from typing import Any, Protocol, runtime_checkable
 
 import gymnasium as gym
 import mujoco
 import numpy as np
 
 from ..effects import KIND_REGISTRY, Effect, effect_class, registry_for
+from ..registration import hardware_for, resolve
+from ..sim.measurement import Measurement
 
-BACKEND_PROTOCOL = """What an env needs from its backend (the simulator and every hardware rig provide it):
 
-- ``model``, ``data``: an MjModel/MjData of the robot (for hardware: the nominal model, kept at
-  the last measured configuration where possible, for rendering and spaces);
-- ``robot``: the RobotSpec; ``nu``: number of commands;
-- ``reset(rng)``: back to rest (all chambers vented), time 0;
-- ``command(u)``: send commands (bar) now; ``advance(dt)``: let dt seconds pass (simulated time,
-  or real waiting on hardware); ``solve_static()``: bring ``tip_poses`` up to date (simulator:
-  static equilibrium; hardware: read the trackers);
-- ``step_dynamic(u, period)``: hold u for ``period`` seconds and update ``tip_poses``;
-- ``tip_poses() -> (pos (n_tips, 3) m, rot (n_tips, 3, 3))`` in the base sensor frame;
-- ``effective()``: pressures reaching the actuators (bar); ``commanded``; ``effect_states()``;
-  ``t`` (s since reset); ``measurement.noise_m`` (0 for hardware: its poses are measured);
-  ``rng``: the backend's numpy Generator;
-- ``action_bounds()`` (hardware backends): (low, high) per channel, the rig file's command limits
-  in the env's action unit; the env's action space becomes exactly these.
-"""
+@runtime_checkable
+class Backend(Protocol):
+    """What an env needs from its backend: the simulators (softenvs.sim.simulator.Simulator and
+    each robot's, e.g. PaulSimulator, ScissorSim, TrunkSimulator) and every hardware rig backend
+    (softenvs.hw: HardwareBackend, PaulHardwareBackend, DtpmHardwareBackend,
+    TrunkHardwareBackend) provide it; ``isinstance(obj, Backend)`` checks the members are there.
+
+    Commands are in the robot's action unit (``SoftRobotEnv.action_unit``: bar, valve ms, servo
+    PWM us, kPa); times in s; positions in m; rotations as 3x3 matrices.
+
+    Not members (a rig backend only): ``action_bounds() -> (low, high)``, per channel, the rig
+    file's command limits in the action unit, which the env's action space becomes exactly;
+    ``close()``, which vents and releases the ports (``SoftRobotEnv.close`` calls it).
+    """
+
+    #: the robot's MjModel/MjData (hardware: a nominal model posed at the last reading where it
+    #: can be, for rendering and spaces)
+    model: mujoco.MjModel
+    data: mujoco.MjData
+    #: the robot's spec (a RobotSpec of its robots/<robot>/spec.py)
+    robot: Any
+    #: number of command channels (the action's length)
+    nu: int
+    #: the last command sent (action unit, (nu,)); hardware: what the bridge sent after its clamp
+    commanded: np.ndarray
+    #: the measurement model (mounting, noise); ``noise_m`` is 0 on hardware (measured poses)
+    measurement: Measurement
+    #: the backend's numpy Generator (observation noise; reseeded by ``reset``)
+    rng: np.random.Generator
+    #: time since the last reset (s): simulated, or the rig's monotonic clock
+    t: float
+
+    def reset(self, rng: np.random.Generator | None = None) -> None:
+        """Back to rest (chambers vented, valves exhausted, servos home), time 0; ``rng`` seeds
+        the noise and the effects' states."""
+
+    def command(self, u) -> None:
+        """Send the command ``u`` ((nu,), action unit) now; it is held until the next one."""
+
+    def advance(self, dt: float) -> None:
+        """Let ``dt`` s pass with the command held (simulated time, or real waiting)."""
+
+    def solve_static(self) -> None:
+        """Bring the poses up to date: the static equilibrium (simulator) or a reading of the
+        trackers and sensors (hardware)."""
+
+    def step_dynamic(self, u, period: float) -> None:
+        """Hold ``u`` for ``period`` s of time-stepped physics (or real time), then update the
+        poses."""
+
+    def tip_poses(self) -> tuple[np.ndarray, np.ndarray]:
+        """(pos (n_tips, 3) m, rot (n_tips, 3, 3)) of the tracked points in the frame the robot
+        is measured in (the base sensor's; the DTPM: its platform midpoint in frame {B})."""
+
+    def effective(self) -> np.ndarray:
+        """What reaches the actuators after the effects ((nu,): bar, kPa; PAUL: bladder gauge
+        pressures, bar; DTPM: servo target angles, rad; NaN where a rig cannot measure it)."""
+
+    def effect_states(self) -> dict:
+        """{effect name: its state} of the effects that carry one ({} on hardware)."""
 
 
 #: position bounds of every observation: per axis +- REACH_MARGIN times the robot's reach (the
@@ -70,23 +135,6 @@ def parse_effects(effects, robot) -> list[Effect]:
     raise ValueError(f"effects must be None, 'all', a list of names or a mapping; got {effects!r}")
 
 
-def select_backend(backend: str, rig, effects, robot, make_sim, hardware: str):
-    """The env's backend: ``make_sim()`` for "sim", or ``hardware`` ("module:Class", a hw_bridge
-    backend with ``from_rig(rig, robot)``) for "hardware". Returns (backend, is_hardware)."""
-    import importlib
-
-    if backend not in ("sim", "hardware"):
-        raise ValueError(f"backend must be 'sim' or 'hardware', got {backend!r}")
-    if backend == "sim":
-        return make_sim(), False
-    if rig is None:
-        raise ValueError("backend='hardware' needs rig=FILE (a YAML rig file)")
-    if effects is not None:
-        raise ValueError("effects= configure the simulator; a hardware rig has its real ones")
-    mod, cls = hardware.split(":")
-    return getattr(importlib.import_module(mod), cls).from_rig(rig, robot), True
-
-
 def _make(name: str, robot, params: dict) -> Effect:
     if name not in registry_for(robot.kind):
         if not any(name in reg for reg in KIND_REGISTRY.values()):
@@ -97,7 +145,13 @@ def _make(name: str, robot, params: dict) -> Effect:
 
 
 class SoftRobotEnv(gym.Env):
-    """Common backend plumbing. Subclasses set the spaces and the task.
+    """The episode template of every env (module docstring: the hooks a robot's env supplies).
+
+    A robot's ``__init__`` checks its own arguments, calls :meth:`check_backend_args` first,
+    builds its robot spec and a simulator factory (from a model file where ``model=`` is given)
+    and passes them here; the base opens the backend (``make_sim()``, or on
+    ``backend="hardware"`` the env id's hardware backend ``from_rig(rig, robot)``, whose
+    measured observations get no added noise), then the subclass assigns its spaces.
 
     Every env: actions must be real numbers (str, bytes, bool, complex or object arrays raise
     TypeError); ``step``/``reset`` after ``close`` raise RuntimeError; on a backend with
@@ -125,6 +179,11 @@ class SoftRobotEnv(gym.Env):
     metadata = {"render_modes": ["rgb_array"], "render_fps": 20}
     #: unit of the action, for messages (subclasses: "kPa", "ms", "us")
     action_unit = "bar"
+    #: the registered id (argument messages; its hardware backend in softenvs.registration)
+    env_id: str | None = None
+    #: appended to the model=-on-hardware error: where such a rig takes its fitted model
+    hardware_model_hint = ""
+    is_hardware = False  # backend="hardware": the backend is a rig
     _closed = False
     _rig_bounds = None  # (low, high) float64 from the backend's action_bounds(), if it has them
     _normalized = False  # action_space="normalized": Box(-1, 1) mapped onto _native_bounds
@@ -136,10 +195,16 @@ class SoftRobotEnv(gym.Env):
     goal_dim = 3
     goal_metric = "distance"
 
-    def __init__(self, sim, step_mode: str = "quasistatic", settle_time: float = 2.0,
+    def __init__(self, robot, make_sim, step_mode: str = "quasistatic", settle_time: float = 2.0,
                  control_period: float = 0.05, render_mode: str | None = None,
                  width: int = 480, height: int = 360, invalid_action: str = "clip",
-                 action_space: str = "native", observation: str = "flat"):
+                 action_space: str = "native", observation: str = "flat", *,
+                 backend: str = "sim", rig=None, noise: bool = True,
+                 success_tolerance: float = 0.0):
+        """``robot``: the robot spec; ``make_sim()``: the simulator backend (called on
+        backend="sim" only); ``noise``: add the measurement noise to observations (always off on
+        hardware); ``success_tolerance``: ``info["is_success"]``'s threshold (reward unit)."""
+        self.check_backend_args(backend, rig)
         if step_mode not in ("quasistatic", "dynamic"):
             raise ValueError(f"step_mode must be 'quasistatic' or 'dynamic', got {step_mode!r}")
         if render_mode not in (None, "rgb_array"):
@@ -158,7 +223,14 @@ class SoftRobotEnv(gym.Env):
             self.compute_reward = self._compute_reward
             self.compute_terminated = self._compute_terminated
             self.compute_truncated = self._compute_truncated
-        self.sim = sim
+        self.is_hardware = backend == "hardware"
+        if self.is_hardware:  # the real devices (hw_bridge/), imported only now
+            self.sim = resolve(hardware_for(self.env_id)).from_rig(rig, robot)
+        else:
+            self.sim = make_sim()
+        self.robot = robot
+        self.noise = bool(noise) and not self.is_hardware  # measured data carry their noise
+        self.success_tolerance = float(success_tolerance)
         self.step_mode = step_mode
         self.settle_time = float(settle_time)
         self.control_period = float(control_period)
@@ -167,6 +239,26 @@ class SoftRobotEnv(gym.Env):
         self._width, self._height = width, height
         self._renderer = None
         self._warned_clip = False
+
+    @classmethod
+    def check_backend_args(cls, backend: str, rig=None, effects=None, model=None,
+                           robot=None) -> None:
+        """The backend=/rig=/model= checks every env shares (one-line ValueError): backend "sim"
+        or "hardware"; hardware needs ``rig`` and takes neither ``effects`` nor ``model`` (they
+        configure the simulator); ``model`` sets the robot, so not with ``robot``."""
+        if backend not in ("sim", "hardware"):
+            raise ValueError(f"backend must be 'sim' or 'hardware', got {backend!r}")
+        if backend == "hardware":
+            if rig is None:
+                raise ValueError("backend='hardware' needs rig=FILE (a YAML rig file)")
+            if effects is not None:
+                raise ValueError("effects= configure the simulator; a hardware rig has its real "
+                                 "ones")
+            if model is not None:
+                raise ValueError("model= configures the simulator; it cannot be used with "
+                                 f"backend='hardware'{cls.hardware_model_hint}")
+        if model is not None and robot is not None:
+            raise ValueError("model= sets the robot; pass model= or robot=, not both")
 
     # Gymnasium MujocoEnv-compatible accessors
     @property
@@ -293,7 +385,54 @@ class SoftRobotEnv(gym.Env):
             a = np.clip(a, *self._rig_bounds)
         return a
 
+    # ------------------------------------------------------------------ the episode
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        """Seed (``np_random``, and the backend's rng from it), the backend back to rest, the
+        reset state (``_reset_model``); returns ``(obs, info)`` with the reward terms in info."""
+        self._reset_backend(seed)
+        self._reset_model()
+        obs = self._get_obs()
+        _, terms = self._reward()
+        return self._out(obs), {**terms, **self._info()}
+
+    def step(self, action):
+        """Check the action (real numbers, shape, finite; clip with one warning or raise; map a
+        normalized one onto the native bounds), send it (``_advance_backend``), observe; never
+        terminates (``TimeLimit`` truncates)."""
+        a = self._check_action(action)
+        self._advance_backend(a)
+        obs = self._get_obs()
+        reward, terms = self._reward()
+        return self._out(obs), reward, False, False, {**terms, **self._info()}
+
+    # -------------------------------------------------------- hooks of a robot's env
+    def _get_obs(self) -> np.ndarray:
+        """The flat observation of the backend's current state (the robot's env)."""
+        raise NotImplementedError(f"{type(self).__name__} defines no _get_obs()")
+
+    def _reward(self) -> tuple[float, dict[str, Any]]:
+        """(reward, its info terms) of the last observation (the robot's env)."""
+        raise NotImplementedError(f"{type(self).__name__} defines no _reward()")
+
+    def _sample_goal(self) -> np.ndarray:
+        """A new target drawn from ``self.np_random`` (the robot's env)."""
+        raise NotImplementedError(f"{type(self).__name__} defines no _sample_goal()")
+
+    def _reset_model(self) -> None:
+        """The reset state, after the backend's reset: a new goal, and the poses brought up to
+        date at rest. Override where a backend's reset leaves them up to date already."""
+        self.goal = self._sample_goal()
+        self.sim.solve_static()
+
+    def _info(self) -> dict[str, Any]:
+        """The info entries besides the reward terms (override with the robot's own)."""
+        return {"applied_pressure_bar": self.sim.effective().copy(),
+                "commanded_pressure_bar": self.sim.commanded.copy(),
+                "effect_states": self.sim.effect_states(), "time_s": self.sim.t}
+
     def _advance_backend(self, a: np.ndarray) -> None:
+        """Send the checked native action in the step mode (override where a robot's command
+        path differs)."""
         if self.step_mode == "quasistatic":
             self.sim.command(a)
             self.sim.advance(self.settle_time)
@@ -324,8 +463,3 @@ class SoftRobotEnv(gym.Env):
             raise RuntimeError(f"reset() on a closed {type(self).__name__}; make a new env")
         super().reset(seed=seed)
         self.sim.reset(np.random.default_rng(self.np_random.integers(2**63)))
-
-    def _info_common(self) -> dict[str, Any]:
-        return {"applied_pressure_bar": self.sim.effective().copy(),
-                "commanded_pressure_bar": self.sim.commanded.copy(),
-                "effect_states": self.sim.effect_states(), "time_s": self.sim.t}

@@ -14,51 +14,13 @@ measurement frame (mounting of the base EM sensor) and noise.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-
 import mujoco
 import numpy as np
 
 from ..effects import Effect
 from ..effects.base import sort_by_stage
+from .measurement import Measurement
 from .statics import StaticSolver
-
-
-def _rotvec_to_mat(rv) -> np.ndarray:
-    rv = np.asarray(rv, float)
-    th = np.linalg.norm(rv)
-    if th < 1e-12:
-        return np.eye(3)
-    k = rv / th
-    K = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
-    return np.eye(3) + np.sin(th) * K + (1 - np.cos(th)) * K @ K
-
-
-@dataclass
-class Measurement:
-    """Nominal measurement model: where the robot sits in the base sensor's frame, and noise.
-
-    translation_m: robot base origin in the base sensor frame (m). rotvec_rad: rotation of the
-    robot frame in the base sensor frame (axis-angle, rad). noise_m: std of the EM position noise
-    (m), per axis.
-    """
-
-    translation_m: np.ndarray = field(default_factory=lambda: np.zeros(3))
-    rotvec_rad: np.ndarray = field(default_factory=lambda: np.zeros(3))
-    noise_m: float = 5e-5
-
-    def rotation(self) -> np.ndarray:
-        return _rotvec_to_mat(self.rotvec_rad)
-
-    def to_dict(self) -> dict:
-        return {"translation_m": np.asarray(self.translation_m, float).tolist(),
-                "rotvec_rad": np.asarray(self.rotvec_rad, float).tolist(),
-                "noise_m": float(self.noise_m)}
-
-    @classmethod
-    def from_dict(cls, d: dict) -> "Measurement":
-        return cls(np.asarray(d.get("translation_m", [0, 0, 0]), float),
-                   np.asarray(d.get("rotvec_rad", [0, 0, 0]), float), float(d.get("noise_m", 5e-5)))
 
 
 class Simulator:

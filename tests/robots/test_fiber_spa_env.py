@@ -1,13 +1,12 @@
-"""FiberSPA-v0: Gymnasium contract, seed-004 effect defaults, model files, MJCF export, synth."""
+"""FiberSPA-v0: spaces, reward, seed-004 effect defaults, model files, MJCF export, synth (the
+generic contract of every env: tests/test_env_contract.py)."""
 
-import warnings
 from pathlib import Path
 
 import gymnasium as gym
 import mujoco
 import numpy as np
 import pytest
-from gymnasium.utils.env_checker import check_env
 
 import softenvs  # noqa: F401  (registers the envs)
 from softenvs.robots.fiber_spa import export
@@ -18,34 +17,10 @@ ID = "FiberSPA-v0"
 XML = Path(__file__).resolve().parents[2] / "models_xml" / "fiber_spa"
 
 
-@pytest.mark.parametrize("mode", ["quasistatic", "dynamic"])
-def test_gymnasium_and_sb3_check_env(mode):
-    from stable_baselines3.common.env_checker import check_env as sb3_check
-
-    env = gym.make(ID, step_mode=mode, effects="all")
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        check_env(env.unwrapped, skip_render_check=True)
-        sb3_check(env.unwrapped, warn=False)
+def test_spaces():
+    env = gym.make(ID)
     assert env.action_space.shape == (3,) and env.action_space.high.max() == pytest.approx(0.4)
     assert env.observation_space.shape == (10,)
-
-
-def _rollout(seed, n=4):
-    env = gym.make(ID, effects="all")
-    obs, _ = env.reset(seed=seed)
-    env.action_space.seed(seed)
-    out = [obs]
-    for _ in range(n):
-        out.append(env.step(env.action_space.sample())[0])
-    return np.array(out)
-
-
-def test_seed_fixes_trajectory_and_different_seed_differs():
-    a, b, c = _rollout(3), _rollout(3), _rollout(4)
-    np.testing.assert_array_equal(a, b)
-    assert not np.allclose(a, c)
-    assert np.all(np.isfinite(a))
 
 
 def test_reward_is_minus_the_tip_axis_angle_and_info_has_eq8_angles():
@@ -64,33 +39,9 @@ def test_reward_is_minus_the_tip_axis_angle_and_info_has_eq8_angles():
     assert r2 == pytest.approx(0.0, abs=1e-6) and info2["is_success"]
 
 
-def test_make_vec_and_time_limit():
-    envs = gym.make_vec(ID, num_envs=2, vectorization_mode="sync")
-    obs, _ = envs.reset(seed=0)
-    assert obs.shape == (2, 10)
-    _, r, *_ = envs.step(envs.action_space.sample())
-    assert r.shape == (2,)
-    envs.close()
-    env = gym.make(ID)
-    env.reset(seed=0)
-    trunc = False
-    for _ in range(50):
-        *_, trunc, _ = env.step(env.action_space.sample())
-    assert trunc
-
-
-def test_bad_actions_and_arguments():
-    env = gym.make(ID).unwrapped
-    env.reset(seed=0)
-    for bad in ([np.nan] * 3, [np.inf] * 3, [0.1] * 2, [0.1] * 4):
-        with pytest.raises(ValueError):
-            env.step(np.array(bad))
-    with pytest.warns(UserWarning, match="clipped"):
-        obs, *_, info = env.step(np.full(3, 1.0))
-    assert np.all(np.isfinite(obs))
-    np.testing.assert_allclose(info["commanded_pressure_bar"], 0.4, rtol=1e-6)
-    for kw in ({"n_segments": 2}, {"step_mode": "fast"}, {"effects": ["crosstalk"]},
-               {"effects": ["backlash"]}, {"effects": {"stiffening": 0.5}}, {"bogus": 1}):
+def test_bad_arguments():
+    for kw in ({"n_segments": 2}, {"effects": ["crosstalk"]}, {"effects": ["backlash"]},
+               {"effects": {"stiffening": 0.5}}):
         with pytest.raises(ValueError):
             gym.make(ID, **kw)
 

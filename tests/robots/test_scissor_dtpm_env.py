@@ -1,11 +1,9 @@
-"""The Gymnasium contract of ScissorDTPM-v0."""
-
-import warnings
+"""ScissorDTPM-v0: spaces, observation, reward and info, effect configuration, dynamic against
+quasi-static stepping (the generic contract of every env: tests/test_env_contract.py)."""
 
 import gymnasium as gym
 import numpy as np
 import pytest
-from gymnasium.utils.env_checker import check_env
 
 import softenvs  # noqa: F401  (registers the envs)
 from softenvs.effects import registry_for
@@ -13,33 +11,9 @@ from softenvs.effects import registry_for
 ID = "ScissorDTPM-v0"
 
 
-@pytest.mark.parametrize("mode", ["quasistatic", "dynamic"])
-def test_gymnasium_and_sb3_check_env(mode):
-    from stable_baselines3.common.env_checker import check_env as sb3_check
-
-    effects = "all" if mode == "quasistatic" else ["clearance", "payload", "quantization"]
-    env = gym.make(ID, step_mode=mode, effects=effects)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        check_env(env.unwrapped, skip_render_check=True)
-        sb3_check(env.unwrapped, warn=False)
+def test_spaces():
+    env = gym.make(ID)
     assert env.action_space.shape == (2,) and env.observation_space.shape == (7,)
-
-
-def _rollout(seed, n=4):
-    env = gym.make(ID, effects="all")
-    obs, _ = env.reset(seed=seed)
-    env.action_space.seed(seed)
-    out = [obs]
-    for _ in range(n):
-        out.append(env.step(env.action_space.sample())[0])
-    return np.array(out)
-
-
-def test_seed_fixes_trajectory_and_different_seed_differs():
-    a, b, c = _rollout(3), _rollout(3), _rollout(4)
-    np.testing.assert_array_equal(a, b)
-    assert not np.allclose(a, c)
 
 
 def test_observation_reward_and_info():
@@ -55,22 +29,6 @@ def test_observation_reward_and_info():
     assert not term and not trunc
 
 
-def test_bad_actions():
-    env = gym.make(ID).unwrapped
-    env.reset(seed=0)
-    for bad in ([np.nan, 1400], [np.inf, 1400], [1400], [1400, 1400, 1400]):
-        with pytest.raises(ValueError):
-            env.step(np.array(bad, float))
-    with pytest.warns(UserWarning, match="clipped"):
-        obs, *_, info = env.step(np.array([900.0, 2000.0]))
-    assert np.all(np.isfinite(obs))
-    np.testing.assert_allclose(info["commanded_pwm"], [1100, 1700])
-    strict = gym.make(ID, invalid_action="raise").unwrapped
-    strict.reset(seed=0)
-    with pytest.raises(ValueError):
-        strict.step(np.array([1000.0, 1400.0]))
-
-
 def test_effect_configuration_forms():
     assert gym.make(ID).unwrapped.sim.effects == []
     names = {e.name for e in gym.make(ID, effects="all").unwrapped.sim.effects}
@@ -82,15 +40,6 @@ def test_effect_configuration_forms():
         gym.make(ID, effects=["creep"])
     with pytest.raises(ValueError, match="outside"):
         gym.make(ID, effects={"payload": {"mass_kg": 1.0}})
-
-
-def test_make_vec():
-    envs = gym.make_vec(ID, num_envs=2, vectorization_mode="sync")
-    obs, _ = envs.reset(seed=0)
-    assert obs.shape == (2, 7)
-    obs, r, *_ = envs.step(envs.action_space.sample())
-    assert r.shape == (2,)
-    envs.close()
 
 
 @pytest.mark.parametrize("effects", [None, {"payload": {"mass_kg": 0.3}, "quantization": {}}],
@@ -142,23 +91,3 @@ def test_dynamic_clearance_settles_on_the_loaded_face_like_the_static_solve():
     np.testing.assert_allclose(idy["effect_states"]["clearance"]["play_rad"],
                                iq["effect_states"]["clearance"]["play_rad"], atol=1e-3)
     assert np.linalg.norm(iq["platform_true_m"] - idy["platform_true_m"]) < 2e-3
-
-
-def _gl_available():
-    try:
-        import mujoco
-
-        r = mujoco.Renderer(mujoco.MjModel.from_xml_string("<mujoco/>"), 8, 8)
-        r.close()
-        return True
-    except Exception:
-        return False
-
-
-@pytest.mark.skipif(not _gl_available(), reason="no OpenGL (EGL/OSMesa) on this machine")
-def test_render_rgb_array():
-    env = gym.make(ID, render_mode="rgb_array")
-    env.reset(seed=0)
-    img = env.render()
-    assert img.shape == (360, 480, 3) and img.std() > 5
-    env.close()

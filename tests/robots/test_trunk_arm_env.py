@@ -1,13 +1,12 @@
-"""TrunkArm-v0: the Gymnasium contract, the committed MJCF, effect configuration, log synthesis."""
+"""TrunkArm-v0: spaces, reward and info, the committed MJCF, effect configuration, log synthesis
+(the generic contract of every env: tests/test_env_contract.py)."""
 
-import warnings
 from pathlib import Path
 
 import gymnasium as gym
 import mujoco
 import numpy as np
 import pytest
-from gymnasium.utils.env_checker import check_env
 
 import softenvs  # noqa: F401  (registers the envs)
 from softenvs.robots.trunk_arm import export
@@ -29,38 +28,13 @@ def test_committed_xml_is_the_builders_output():
     assert m.sensor("strip12_length").type == mujoco.mjtSensor.mjSENS_TENDONPOS
 
 
-@pytest.mark.parametrize("mode", ["quasistatic", "dynamic"])
-def test_gymnasium_and_sb3_check_env(mode):
-    from stable_baselines3.common.env_checker import check_env as sb3_check
-
-    env = gym.make(ID, step_mode=mode, effects="all")
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        check_env(env.unwrapped, skip_render_check=True)
-        sb3_check(env.unwrapped, warn=False)
-    assert env.observation_space.shape == (36,) and env.action_space.shape == (12,)
+def test_spaces_and_effects():
     from softenvs.effects import registry_for
 
+    env = gym.make(ID, effects="all")
+    assert env.observation_space.shape == (36,) and env.action_space.shape == (12,)
     names = {e.name for e in env.unwrapped.sim.effects}
     assert {"sensor_nonlinearity", "dynamics"} <= names == set(registry_for("trunk"))
-
-
-def _rollout(seed, n=4, **kw):
-    env = gym.make(ID, effects=["sensor_nonlinearity"], **kw)
-    obs, _ = env.reset(seed=seed)
-    env.action_space.seed(seed)
-    out = [obs]
-    for _ in range(n):
-        out.append(env.step(env.action_space.sample())[0])
-    return np.array(out)
-
-
-def test_seed_fixes_trajectory_and_different_seed_differs():
-    a, b, c = _rollout(3), _rollout(3), _rollout(4)
-    np.testing.assert_array_equal(a, b)
-    assert not np.allclose(a, c)
-    d1, d2 = _rollout(5, n=2, step_mode="dynamic"), _rollout(5, n=2, step_mode="dynamic")
-    np.testing.assert_array_equal(d1, d2)
 
 
 def test_reward_info_and_units():
@@ -76,18 +50,7 @@ def test_reward_info_and_units():
     np.testing.assert_allclose(V, 9.0 * 7.5e6 / (R + 7.5e6), rtol=1e-12)  # the seed's divider
 
 
-def test_bad_actions_and_arguments():
-    env = gym.make(ID).unwrapped
-    env.reset(seed=0)
-    for bad in ([np.nan] * 12, [np.inf] * 12, [10.0] * 11):
-        with pytest.raises(ValueError):
-            env.step(np.array(bad))
-    with pytest.warns(UserWarning, match="clipped"):
-        obs, *_, info = env.step(np.full(12, 500.0))
-    assert np.all(np.isfinite(obs))
-    np.testing.assert_allclose(info["commanded_pressure_kpa"], 120.0, rtol=1e-6)
-    with pytest.raises(ValueError, match="step_mode"):
-        gym.make(ID, step_mode="fast")
+def test_bad_arguments():
     with pytest.raises(ValueError, match="not available"):
         gym.make(ID, effects=["creep"])
     with pytest.raises(ValueError, match="outside"):
@@ -101,15 +64,6 @@ def test_effect_configuration_forms():
     e = gym.make(ID, effects={"sensor_nonlinearity": {"relax_tau_s": 2.0}}).unwrapped.sim.effects
     np.testing.assert_allclose(e[0]["relax_tau_s"], [2.0] * 4)
     assert gym.make(ID, effects="dynamics").unwrapped.sim.time_stepped
-
-
-def test_make_vec():
-    envs = gym.make_vec(ID, num_envs=2, vectorization_mode="sync")
-    obs, _ = envs.reset(seed=0)
-    assert obs.shape == (2, 36)
-    obs, r, *_ = envs.step(envs.action_space.sample())
-    assert r.shape == (2,) and np.all(np.isfinite(obs))
-    envs.close()
 
 
 def test_synth_is_deterministic_and_follows_the_protocol(tmp_path):
@@ -139,21 +93,3 @@ def test_synth_is_deterministic_and_follows_the_protocol(tmp_path):
     assert set(MOTIFS) == {"sweep", "step", "random", "swing", "extension"}
     with pytest.raises(ValueError, match="motif"):
         synth(3, 0, motif="wiggle")
-
-
-def _gl_available():
-    try:
-        r = mujoco.Renderer(mujoco.MjModel.from_xml_string("<mujoco/>"), 8, 8)
-        r.close()
-        return True
-    except Exception:
-        return False
-
-
-@pytest.mark.skipif(not _gl_available(), reason="no OpenGL (EGL/OSMesa) on this machine")
-def test_render_rgb_array_from_the_side_camera():
-    env = gym.make(ID, render_mode="rgb_array")
-    env.reset(seed=0)
-    img = env.render()
-    assert img.shape == (360, 480, 3) and img.dtype == np.uint8 and img.std() > 5
-    env.close()

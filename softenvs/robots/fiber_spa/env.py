@@ -130,7 +130,7 @@ class FiberSPAEnv(SoftPneumaticEnv):
             from ...modelfile import load_model
 
             in_file = tuple(load_model(model)["effects"])
-        if robot is None:
+        elif robot is None:
             robot = fspec.fiber_spa_robot()
         super().__init__(n_segments=1, step_mode=step_mode,
                          effects=_with_seed_defaults(effects, in_file), model=model,
@@ -147,7 +147,7 @@ class FiberSPAEnv(SoftPneumaticEnv):
     #: seed 004's effect parameters, used by ``softenvs synth --env FiberSPA-v0 --effects ...``
     loop_effect_defaults = fspec.EFFECT_DEFAULTS
     #: the env id and success_tolerance unit in validation messages (softenvs.validate)
-    env_name = "FiberSPA-v0"
+    env_id = "FiberSPA-v0"
     success_unit = "rad"
     goal_metric = "angle"  # the goal is a unit tip direction; reward = -angle to it
 
@@ -172,9 +172,9 @@ class FiberSPAEnv(SoftPneumaticEnv):
         _, rot = self._goal_sim.tip_poses()
         return rot[0][:, 2].copy()
 
-    def _get_obs(self, noisy: bool) -> np.ndarray:
+    def _get_obs(self) -> np.ndarray:
         pos, rot = self.sim.tip_poses()
-        if noisy and self.noise and self.sim.measurement.noise_m > 0:
+        if self.noise and self.sim.measurement.noise_m > 0:
             pos = pos + self.sim.rng.normal(0.0, self.sim.measurement.noise_m, pos.shape)
         q = np.zeros(4)
         mujoco.mju_mat2Quat(q, rot[0].reshape(-1))

@@ -6,10 +6,10 @@ from __future__ import annotations
 import numpy as np
 from gymnasium import spaces
 
-from ...envs.base import REACH_MARGIN, SoftRobotEnv, parse_effects, select_backend
+from ...envs.base import REACH_MARGIN, SoftRobotEnv, parse_effects
 from . import spec as pspec
 from .sim import PaulSimulator
-from ...registration import adapter_class, hardware_for
+from ...registration import adapter_class
 
 ENV_ID = "PaulSegment-v0"
 
@@ -86,6 +86,7 @@ class PaulSegmentEnv(SoftRobotEnv):
     """
 
     action_unit = "ms"
+    env_id = ENV_ID
 
     def __init__(self, step_mode: str = "quasistatic", effects=None, settle_time: float = 2.0,
                  control_period: float = 0.05, n_links: int | None = None, robot=None,
@@ -95,35 +96,31 @@ class PaulSegmentEnv(SoftRobotEnv):
                  action_space: str = "native", observation: str = "flat"):
         from ...validate import check_env_args, check_spec
 
-        ok = check_env_args("PaulSegment-v0", settle_time=settle_time,
+        ok = check_env_args(ENV_ID, settle_time=settle_time,
                             control_period=control_period, n_links=n_links, n_links_min=2,
                             noise=noise, success_tolerance=success_tolerance)
         settle_time, control_period = ok["settle_time"], ok["control_period"]
-        if model is not None and robot is not None:
-            raise ValueError("model= sets the robot; pass model= or robot=, not both")
+        self.check_backend_args(backend, rig, effects, model, robot)
         robot = robot if robot is not None else pspec.RobotSpec()
         if not isinstance(robot, pspec.RobotSpec):
             raise ValueError(f"robot must be a paul_segment RobotSpec, got {type(robot).__name__}")
         if n_links is not None:
             robot = robot.replace(n_links=ok["n_links"])
-        check_spec(robot, "PaulSegment-v0", "robot.")
+        check_spec(robot, ENV_ID, "robot.")
         if step_mode == "quasistatic" and settle_time < robot.t_max_ms / 1e3:
             raise ValueError(f"settle_time {settle_time} s is shorter than the longest valve "
                              f"time ({robot.t_max_ms / 1e3} s)")
-        make = lambda: PaulSimulator(robot, parse_effects(effects, robot))  # noqa: E731
         if model is not None:  # the fitted robot (n_links kept) and the file's effects
             from ...loop.model import env_setup
 
-            robot, make = env_setup(model, adapter_class(ENV_ID)(robot), effects, backend)
-            effects = None
-        sim, hw = select_backend(backend, rig, effects, robot, make,
-                                 hardware_for(ENV_ID))
-        super().__init__(sim, step_mode, settle_time, control_period, render_mode,
+            robot, make = env_setup(model, adapter_class(ENV_ID)(robot), effects)
+        else:
+            effs = parse_effects(effects, robot)
+            make = lambda: PaulSimulator(robot, effs)  # noqa: E731
+        super().__init__(robot, make, step_mode, settle_time, control_period, render_mode,
                          invalid_action=invalid_action, action_space=action_space,
-                         observation=observation)
-        self.robot = robot
-        self.noise = bool(noise) and not hw  # measured data already carry their noise
-        self.success_tolerance = float(success_tolerance)
+                         observation=observation, backend=backend, rig=rig, noise=noise,
+                         success_tolerance=success_tolerance)
         self._goal_sim = PaulSimulator(robot, [])
         t = robot.t_max_ms
         self.action_space = spaces.Box(-t, t, (3,), np.float32)
@@ -142,11 +139,17 @@ class PaulSegmentEnv(SoftRobotEnv):
         return self._last_pos
 
     def _advance_backend(self, a: np.ndarray) -> None:
+        """Quasi-static: ``settle`` (time passes, the equilibrium, and the cords' sensor state is
+        updated once per step); dynamic: ``step_dynamic`` alone (no extra ``mj_forward``)."""
         if self.step_mode == "quasistatic":
             self.sim.command(a)
             self.sim.settle(self.settle_time)
         else:
             self.sim.step_dynamic(a, self.control_period)
+
+    def _reset_model(self) -> None:
+        """A new goal; the backend's reset already settled the deflated segment."""
+        self.goal = self._sample_goal()
 
     def _sample_goal(self) -> np.ndarray:
         """A reachable tip target: the nominal segment's tip for random inflation times from
@@ -157,36 +160,21 @@ class PaulSegmentEnv(SoftRobotEnv):
         self._goal_sim.settle(self.settle_time)
         return self._goal_sim.tip_poses()[0][0].copy()
 
-    def _get_obs(self, noisy: bool) -> np.ndarray:
-        noisy = noisy and self.noise
+    def _get_obs(self) -> np.ndarray:
         pos = self.sim.tip_poses()[0][0]
         self._tip_true = pos.copy()
-        if noisy and self.sim.measurement.noise_m > 0:
+        if self.noise and self.sim.measurement.noise_m > 0:
             pos = pos + self.sim.rng.normal(0.0, self.sim.measurement.noise_m, 3)
         self._last_pos = pos
-        return np.concatenate([self.sim.read_sensors(noise=noisy), pos, self.goal])
+        return np.concatenate([self.sim.read_sensors(noise=self.noise), pos, self.goal])
 
     def _reward(self):
         dist = float(np.linalg.norm(self._last_pos - self.goal))
         return -dist, {"reward_distance": -dist, "is_success": dist < self.success_tolerance}
 
-    def _info(self, terms: dict) -> dict:
-        return {**terms, "applied_pressure_bar": self.sim.effective().copy(),
+    def _info(self) -> dict:
+        return {"applied_pressure_bar": self.sim.effective().copy(),
                 "commanded_valve_time_ms": self.sim.commanded.copy(),
                 "inflation_state_ms": self.sim.inflation_state_ms(),
                 "tip_true_m": self._tip_true.copy(),
                 "effect_states": self.sim.effect_states(), "time_s": self.sim.t}
-
-    def reset(self, *, seed=None, options=None):
-        self._reset_backend(seed)
-        self.goal = self._sample_goal()
-        obs = self._get_obs(noisy=True)
-        _, terms = self._reward()
-        return self._out(obs), self._info(terms)
-
-    def step(self, action):
-        a = self._check_action(action)
-        self._advance_backend(a)
-        obs = self._get_obs(noisy=True)
-        reward, terms = self._reward()
-        return self._out(obs), reward, False, False, self._info(terms)

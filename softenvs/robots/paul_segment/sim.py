@@ -1,7 +1,6 @@
 """The PAUL simulator backend: valves -> bladder pressures -> MuJoCo body -> cords -> voltages.
 
-It provides what softenvs.envs.base.BACKEND_PROTOCOL asks of a backend, with PAUL's command
-being valve times instead of pressures:
+It is a softenvs.envs.base.Backend, with PAUL's command being valve times instead of pressures:
 
 - ``command(u)``: u (3,) signed valve times (ms): > 0 opens bladder i's inlet valve for u_i ms,
   < 0 its exhaust valve for |u_i| ms (the protocol's full deflation is -1000 ms). The valves open
@@ -30,17 +29,11 @@ import mujoco
 import numpy as np
 
 from ...effects import Effect
+from ...sim.measurement import Measurement
 from ...sim.statics import StaticSolver
 from . import spec as pspec
 from .effects import SENSOR_HOOKS
 from .pneumatics import BAR, ValveBank
-
-
-class Measurement:
-    """Camera tracking of the tip: its noise (m, per axis). The tip is given in the base frame."""
-
-    def __init__(self, noise_m: float):
-        self.noise_m = float(noise_m)
 
 
 class PaulSimulator:
@@ -56,7 +49,8 @@ class PaulSimulator:
         self._build()
         self.nu = self.model.nu
         self.valves = ValveBank(robot.pneumatics)
-        self.measurement = Measurement(robot.camera_noise_m)
+        # camera tracking of the tip, given in the base frame: only its noise (m, per axis)
+        self.measurement = Measurement(noise_m=float(robot.camera_noise_m))
         self._strain_fx = [e for e in self.effects if hasattr(e, SENSOR_HOOKS[0])]
         self._response_fx = [e for e in self.effects if hasattr(e, SENSOR_HOOKS[1])]
         if len(self._response_fx) > 1:

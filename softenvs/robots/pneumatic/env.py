@@ -72,6 +72,9 @@ class SoftPneumaticEnv(SoftRobotEnv):
     **Version history**: v0, first release.
     """
 
+    #: where a regulator rig takes its fitted model (backend="hardware" refuses model=)
+    hardware_model_hint = "; a regulator rig's fitted model goes in its rig file (model: key)"
+
     def __init__(self, n_segments: int = 2, step_mode: str = "quasistatic",
                  effects=None, model: str | None = None, settle_time: float = 2.0,
                  control_period: float = 0.05, n_links: int | None = None, robot=None,
@@ -82,20 +85,14 @@ class SoftPneumaticEnv(SoftRobotEnv):
 
         if n_segments not in (1, 2) or isinstance(n_segments, bool):
             raise ValueError(f"n_segments={n_segments!r} outside integers in [1, 2]")
-        where = getattr(type(self), "env_name", None) or f"SoftPneumatic{n_segments}Seg-v0"
+        where = type(self).env_id or f"SoftPneumatic{n_segments}Seg-v0"
         ok = check_env_args(where, settle_time=settle_time, control_period=control_period,
                             n_links=n_links, noise=noise, success_tolerance=success_tolerance,
                             success_unit=getattr(type(self), "success_unit", "m"), robot=robot,
                             robot_type=pspec.RobotSpec)
         settle_time, control_period = ok["settle_time"], ok["control_period"]
         n_links = ok.get("n_links")
-        if backend not in ("sim", "hardware"):
-            raise ValueError(f"backend must be 'sim' or 'hardware', got {backend!r}")
-        if backend == "hardware" and rig is None:
-            raise ValueError("backend='hardware' needs rig=FILE (a YAML rig file)")
-        if backend == "hardware" and (effects is not None or model is not None):
-            raise ValueError("effects= and model= configure the simulator; a hardware rig's "
-                             "fitted model goes in its rig file (model: key)")
+        self.check_backend_args(backend, rig, effects, model, robot)
         measurement = None
         if model is not None:
             from ...modelfile import is_loop_model, load_model, robot_from_dict
@@ -117,19 +114,13 @@ class SoftPneumaticEnv(SoftRobotEnv):
             effects = merged
         robot = _robot_for(n_segments, n_links, robot)
         check_spec(robot, str(model) if model is not None else where, "robot.")
-        if backend == "hardware":
-            from ...registration import hardware_for, resolve  # the real devices (hw_bridge/)
-
-            sim = resolve(hardware_for(where)).from_rig(rig, robot)
-            noise = False  # measured poses already carry the tracker's noise
-        else:
-            sim = Simulator(robot, parse_effects(effects, robot), measurement)
-        super().__init__(sim, step_mode, settle_time, control_period, render_mode,
+        effs = parse_effects(effects, robot)
+        self.env_id = where
+        super().__init__(robot, lambda: Simulator(robot, effs, measurement), step_mode,
+                         settle_time, control_period, render_mode,
                          invalid_action=invalid_action, action_space=action_space,
-                         observation=observation)
-        self.robot = robot
-        self.noise = bool(noise)
-        self.success_tolerance = float(success_tolerance)
+                         observation=observation, backend=backend, rig=rig, noise=noise,
+                         success_tolerance=success_tolerance)
         self._goal_sim = Simulator(robot, [], measurement)
         n_tips = robot.n_segments
         self.action_space = spaces.Box(0.0, robot.p_max, (robot.n_chambers,), np.float32)
@@ -161,9 +152,9 @@ class SoftPneumaticEnv(SoftRobotEnv):
         self._goal_sim.command(p)
         return self._goal_sim.measure(noise=False)[-1].copy()
 
-    def _get_obs(self, noisy: bool) -> np.ndarray:
+    def _get_obs(self) -> np.ndarray:
         pos, rot = self.sim.tip_poses()
-        if noisy and self.noise and self.sim.measurement.noise_m > 0:
+        if self.noise and self.sim.measurement.noise_m > 0:
             pos = pos + self.sim.rng.normal(0.0, self.sim.measurement.noise_m, pos.shape)
         n = len(pos)
         obs = np.empty(7 * n + 3)
@@ -179,19 +170,3 @@ class SoftPneumaticEnv(SoftRobotEnv):
         e = self._last_pos[-1] - self.goal
         dist = math.sqrt(e @ e)  # what np.linalg.norm computes for a vector
         return -dist, {"reward_distance": -dist, "is_success": dist < self.success_tolerance}
-
-    def reset(self, *, seed=None, options=None):
-        self._reset_backend(seed)
-        self.goal = self._sample_goal()
-        self.sim.solve_static()
-        obs = self._get_obs(noisy=True)
-        _, terms = self._reward()
-        return self._out(obs), {**terms, **self._info_common()}
-
-    def step(self, action):
-        a = self._check_action(action)
-        self._advance_backend(a)
-        obs = self._get_obs(noisy=True)
-        reward, terms = self._reward()
-        info = {**terms, **self._info_common()}
-        return self._out(obs), reward, False, False, info

@@ -6,11 +6,11 @@ from __future__ import annotations
 import numpy as np
 from gymnasium import spaces
 
-from ...envs.base import REACH_MARGIN, SoftRobotEnv, parse_effects, select_backend
+from ...envs.base import REACH_MARGIN, SoftRobotEnv, parse_effects
 from . import kinematics as K
 from . import spec as dspec
-from .sim import LOAD_RANGE_KG, Measurement, ScissorSim
-from ...registration import adapter_class, hardware_for
+from .sim import LOAD_RANGE_KG, ScissorSim, default_measurement
+from ...registration import adapter_class
 
 ENV_ID = "ScissorDTPM-v0"
 
@@ -80,6 +80,7 @@ class ScissorDTPMEnv(SoftRobotEnv):
     """
 
     action_unit = "us"
+    env_id = ENV_ID
 
     def __init__(self, step_mode: str = "quasistatic", effects=None, settle_time: float = 2.0,
                  control_period: float = 0.05, robot: dspec.RobotSpec | None = None,
@@ -89,30 +90,24 @@ class ScissorDTPMEnv(SoftRobotEnv):
                  action_space: str = "native", observation: str = "flat"):
         from ...validate import check_env_args
 
-        ok = check_env_args("ScissorDTPM-v0", settle_time=settle_time,
+        ok = check_env_args(ENV_ID, settle_time=settle_time,
                             control_period=control_period, noise=noise,
                             success_tolerance=success_tolerance, robot=robot,
                             robot_type=dspec.RobotSpec)
         settle_time, control_period = ok["settle_time"], ok["control_period"]
-        if model is not None and robot is not None:
-            raise ValueError("model= sets the robot; pass model= or robot=, not both")
+        self.check_backend_args(backend, rig, effects, model, robot)
         robot = robot if robot is not None else dspec.RobotSpec()
-        make = None
         if model is not None:  # the fitted offsets and the file's effects
             from ...loop.model import env_setup
 
-            robot, make = env_setup(model, adapter_class(ENV_ID)(robot), effects, backend)
-            effects = None
-        effs = parse_effects(effects, robot)
-        sim, hw = select_backend(backend, rig, effects, robot,
-                                 make or (lambda: ScissorSim(robot, effs, Measurement())),
-                                 hardware_for(ENV_ID))
-        super().__init__(sim, step_mode, settle_time, control_period, render_mode,
+            robot, make = env_setup(model, adapter_class(ENV_ID)(robot), effects)
+        else:
+            effs = parse_effects(effects, robot)
+            make = lambda: ScissorSim(robot, effs, default_measurement())  # noqa: E731
+        super().__init__(robot, make, step_mode, settle_time, control_period, render_mode,
                          invalid_action=invalid_action, action_space=action_space,
-                         observation=observation)
-        self.robot = robot
-        self.noise = bool(noise) and not hw  # measured data already carry their noise
-        self.success_tolerance = float(success_tolerance)
+                         observation=observation, backend=backend, rig=rig, noise=noise,
+                         success_tolerance=success_tolerance)
         self.action_space = spaces.Box(float(K.PWM_MIN), float(K.PWM_MAX), (2,), np.float32)
         b = REACH_MARGIN * self.reach_m()  # around A1; the midpoint sits l1/2 along X
         c = robot.l1 / 2
@@ -137,6 +132,10 @@ class ScissorDTPMEnv(SoftRobotEnv):
         pwm = self.np_random.uniform(K.PWM_MIN, K.PWM_MAX, 2)
         return K.forward_kinematics(*K.pwm_to_angle(pwm), point="center")
 
+    def _reset_model(self) -> None:
+        """A new goal; the backend's reset already solved the home pose."""
+        self.goal = self._sample_goal()
+
     def _get_obs(self) -> np.ndarray:
         pos, enc, load = self.sim.observe(noise=self.noise)
         self._pos = pos
@@ -154,17 +153,3 @@ class ScissorDTPMEnv(SoftRobotEnv):
                                                             point="center"),
                 "load_kg": s.load_reading(), "effect_states": s.effect_states(),
                 "time_s": s.t}
-
-    def reset(self, *, seed=None, options=None):
-        self._reset_backend(seed)
-        self.goal = self._sample_goal()
-        obs = self._get_obs()
-        _, terms = self._reward()
-        return self._out(obs), {**terms, **self._info()}
-
-    def step(self, action):
-        a = self._check_action(action)
-        self._advance_backend(a)
-        obs = self._get_obs()
-        reward, terms = self._reward()
-        return self._out(obs), reward, False, False, {**terms, **self._info()}

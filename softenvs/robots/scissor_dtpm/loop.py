@@ -4,11 +4,11 @@ Channels (N, 5), one sample per held PWM command (seed 002 protocol, synth.py): 
 midpoint X, Y (mm, frame {B}; motion capture), encoder angles theta1, theta2 (deg), gravity
 sensor load (g). Residual weights (``ChannelGroup.sigma``), the rig's stated noise:
 
-- platform: 0.1 mm per axis (sim.Measurement.noise_m), reported as the RMS of the planar
+- platform: 0.1 mm per axis (sim.NOISE_M), reported as the RMS of the planar
   error norm (dim 2);
 - encoders: 0.0254 deg, the RMS of a uniform error over one count of the 12-bit encoder
   (360 / 4096 / sqrt 12 deg, seed 002 Section III-A);
-- load: 0.5 g (sim.Measurement.load_noise_kg).
+- load: 0.5 g (sim.LOAD_NOISE_KG).
 
 Nominal parameters (physical, fitted on every log):
 
@@ -52,7 +52,7 @@ from ...loop.generic import ChannelGroup, LoopAdapter, NominalParam
 from . import kinematics as K
 from . import spec as dspec
 from .logfile import load_scissor_log
-from .sim import Measurement, ScissorSim
+from .sim import LOAD_NOISE_KG, NOISE_M, ScissorSim, default_measurement
 from .logfile import ENV_ID, ScissorLog
 from .synth import LOADS_KG
 from .synth import synth as _synth
@@ -101,9 +101,9 @@ class DtpmAdapter(LoopAdapter):
                      "servo 2 horn offset: shaft angle minus encoder-frame angle", (1,)),
     ]
     groups = [
-        ChannelGroup("platform", "mm", (0, 1), Measurement().noise_m * 1e3, dim=2),
+        ChannelGroup("platform", "mm", (0, 1), NOISE_M * 1e3, dim=2),
         ChannelGroup("encoders", "deg", (2, 3), ENC_STEP_DEG / np.sqrt(12.0), dim=1),
-        ChannelGroup("load", "g", (4,), Measurement().load_noise_kg * 1e3, dim=1),
+        ChannelGroup("load", "g", (4,), LOAD_NOISE_KG * 1e3, dim=1),
     ]
     primary = "platform"
 
@@ -191,7 +191,7 @@ class DtpmAdapter(LoopAdapter):
         mass_kg is carried as it is (the heaviest block's load of the protocol)."""
         v = {p.name: float(nominal_values.get(p.name, p.start)) for p in self.nominal}
         return OffsetScissorSim(self.robot, [type(e)(self.robot, **e.to_dict()) for e in effects],
-                                Measurement(),
+                                default_measurement(),
                                 horn_offset_rad=np.deg2rad([v["servo1_offset_deg"],
                                                             v["servo2_offset_deg"]]),
                                 frame_offset_m=1e-3 * np.array([v["platform_dx_mm"],

@@ -7,19 +7,19 @@ equilibrium (quasi-static) or time-stepped physics (dynamic) -> measurement: pla
 (motion capture, m, frame {B}), encoder angles (rad, ``quantization`` floors them to the count),
 load on the gravity sensor (kg, saturating at 0.35 kg), with optional noise.
 
-The API follows softenvs.envs.base.BACKEND_PROTOCOL with servo commands in PWM instead of bar:
-``reset(rng)``, ``command(pwm)``, ``advance(dt)``, ``solve_static()``, ``step_dynamic(pwm, T)``,
-``platform_position()``, ``encoder_angles()``, ``load_reading()``, ``effect_states()``, ``t``.
+It is a softenvs.envs.base.Backend with servo commands in PWM instead of bar: ``reset(rng)``,
+``command(pwm)``, ``advance(dt)``, ``solve_static()``, ``step_dynamic(pwm, T)``, ``tip_poses()``
+(the platform midpoint), ``effect_states()``, ``t``; and ``platform_position()``,
+``encoder_angles()``, ``load_reading()``, ``observe(noise)``.
 """
 
 from __future__ import annotations
-
-from dataclasses import dataclass
 
 import mujoco
 import numpy as np
 
 from ...effects.base import sort_by_stage
+from ...sim.measurement import Measurement
 from . import kinematics as K
 from . import spec as dspec
 from .statics import StaticSolver
@@ -27,13 +27,15 @@ from .statics import StaticSolver
 LOAD_RANGE_KG = (0.0, 0.35)  # AR-DN332 gravity sensor range, seed 002
 
 
-@dataclass
-class Measurement:
-    """Measurement model. noise_m: std of the motion-capture position noise per axis (m);
-    load_noise_kg: std of the gravity sensor's noise (kg)."""
+#: motion-capture position noise per axis (m) and gravity-sensor noise (kg) of seed 002's rig
+NOISE_M = 1.0e-4
+LOAD_NOISE_KG = 0.5e-3
 
-    noise_m: float = 1.0e-4
-    load_noise_kg: float = 0.5e-3
+
+def default_measurement() -> Measurement:
+    """The DTPM's measurement model (softenvs.sim.measurement.Measurement): platform tracked in
+    frame {B} itself, motion-capture noise ``NOISE_M`` and load-sensor noise ``LOAD_NOISE_KG``."""
+    return Measurement(noise_m=NOISE_M, load_noise_kg=LOAD_NOISE_KG)
 
 
 class ScissorSim:
@@ -44,7 +46,7 @@ class ScissorSim:
         if len(set(names)) != len(names):
             raise ValueError(f"effect listed twice: {names}")
         self.robot = robot
-        self.measurement = measurement or Measurement()
+        self.measurement = measurement or default_measurement()
         self.effects = sort_by_stage(effects)  # signal-path order (Effect.stage_of)
         opts = dspec.ModelOptions.nominal(robot)
         for e in self.effects:
@@ -180,6 +182,12 @@ class ScissorSim:
         p = self.data.site_xpos[self._site]
         return np.array([p[0], p[2]])
 
+    def tip_poses(self) -> tuple[np.ndarray, np.ndarray]:
+        """Backend protocol: the platform midpoint as the one tracked point, noise-free: pos
+        (1, 3) = (X, Y, 0) m in frame {B} (Z normal to the mechanism's plane), rot (1, 3, 3) the
+        identity (the platform only translates)."""
+        return np.r_[self.platform_position(), 0.0][None], np.eye(3)[None]
+
     def servo_angles(self) -> np.ndarray:
         """True servo shaft (horn) angles theta1, theta2 (rad)."""
         return self.data.qpos[self._servo_dof].copy()
@@ -230,4 +238,4 @@ class ScissorSim:
         return {e.name: e.state() for e in self.effects if e.state()}
 
 
-__all__ = ["ScissorSim", "Measurement", "LOAD_RANGE_KG"]
+__all__ = ["ScissorSim", "Measurement", "default_measurement", "LOAD_RANGE_KG"]

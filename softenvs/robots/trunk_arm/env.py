@@ -6,11 +6,11 @@ import mujoco
 import numpy as np
 from gymnasium import spaces
 
-from ...envs.base import REACH_MARGIN, SoftRobotEnv, parse_effects, select_backend
+from ...envs.base import REACH_MARGIN, SoftRobotEnv, parse_effects
 from . import spec as tspec
 from .sensors import VCC
 from .sim import TrunkSimulator
-from ...registration import adapter_class, hardware_for
+from ...registration import adapter_class
 
 ENV_ID = "TrunkArm-v0"
 
@@ -81,6 +81,7 @@ class TrunkArmEnv(SoftRobotEnv):
     """
 
     action_unit = "kPa"
+    env_id = ENV_ID
 
     def __init__(self, step_mode: str = "quasistatic", effects=None, settle_time: float = 2.0,
                  control_period: float = 0.05, n_links: int | None = None, robot=None,
@@ -90,31 +91,27 @@ class TrunkArmEnv(SoftRobotEnv):
                  action_space: str = "native", observation: str = "flat"):
         from ...validate import check_env_args, check_spec
 
-        ok = check_env_args("TrunkArm-v0", settle_time=settle_time,
+        ok = check_env_args(ENV_ID, settle_time=settle_time,
                             control_period=control_period, n_links=n_links, noise=noise,
                             success_tolerance=success_tolerance, robot=robot,
                             robot_type=tspec.RobotSpec)
         settle_time, control_period = ok["settle_time"], ok["control_period"]
-        if model is not None and robot is not None:
-            raise ValueError("model= sets the robot; pass model= or robot=, not both")
+        self.check_backend_args(backend, rig, effects, model, robot)
         robot = robot if robot is not None else tspec.RobotSpec()
         if n_links is not None:
             robot = robot.replace(n_links=ok["n_links"])
-        check_spec(robot, "TrunkArm-v0", "robot.")
-        make = lambda: TrunkSimulator(robot, parse_effects(effects, robot))  # noqa: E731
+        check_spec(robot, ENV_ID, "robot.")
         if model is not None:  # the fitted arm and strips (n_links kept), the file's effects
             from ...loop.model import env_setup
 
-            robot, make = env_setup(model, adapter_class(ENV_ID)(robot), effects, backend)
-            effects = None
-        sim, hw = select_backend(backend, rig, effects, robot, make,
-                                 hardware_for(ENV_ID))
-        super().__init__(sim, step_mode, settle_time, control_period, render_mode,
+            robot, make = env_setup(model, adapter_class(ENV_ID)(robot), effects)
+        else:
+            effs = parse_effects(effects, robot)
+            make = lambda: TrunkSimulator(robot, effs)  # noqa: E731
+        super().__init__(robot, make, step_mode, settle_time, control_period, render_mode,
                          invalid_action=invalid_action, action_space=action_space,
-                         observation=observation)
-        self.robot = robot
-        self.noise = bool(noise) and not hw  # measured data already carry their noise
-        self.success_tolerance = float(success_tolerance)
+                         observation=observation, backend=backend, rig=rig, noise=noise,
+                         success_tolerance=success_tolerance)
         self._goal_sim = TrunkSimulator(robot, [])
         self.action_space = spaces.Box(0.0, robot.p_max, (robot.n_chambers,), np.float32)
         n = robot.n_segments
@@ -142,17 +139,17 @@ class TrunkArmEnv(SoftRobotEnv):
         self._goal_sim.solve_static()
         return self._goal_sim.tip_poses()[0][-1].copy()
 
-    def _get_obs(self, noisy: bool) -> np.ndarray:
+    def _get_obs(self) -> np.ndarray:
         pos, rot = self.sim.tip_poses()
         self._last_pos = pos
-        if noisy and self.noise and self.sim.measurement.noise_m > 0:
+        if self.noise and self.sim.measurement.noise_m > 0:
             pos = pos + self.sim.rng.normal(0.0, self.sim.measurement.noise_m, pos.shape)
         parts = []
         for i in range(len(pos)):
             q = np.zeros(4)
             mujoco.mju_mat2Quat(q, rot[i].reshape(-1))
             parts += [pos[i], q]
-        V = np.clip(self.sim.voltages(noise=noisy and self.noise), 0.0, VCC)
+        V = np.clip(self.sim.voltages(noise=self.noise), 0.0, VCC)
         return np.concatenate(parts + [V, self.goal])
 
     def _reward(self):
@@ -167,25 +164,11 @@ class TrunkArmEnv(SoftRobotEnv):
                 "commanded_pressure_kpa": self.sim.commanded.copy(),
                 "effect_states": self.sim.effect_states(), "time_s": self.sim.t}
 
-    def reset(self, *, seed=None, options=None):
-        self._reset_backend(seed)
-        self.goal = self._sample_goal()
-        self.sim.solve_static()
-        obs = self._get_obs(noisy=True)
-        _, terms = self._reward()
-        return self._out(obs), {**terms, **self._info()}
-
     def _advance_backend(self, a: np.ndarray) -> None:
+        """The default command path without the extra ``mj_forward`` after a dynamic step."""
         if self.step_mode == "quasistatic":
             self.sim.command(a)
             self.sim.advance(self.settle_time)
             self.sim.solve_static()
         else:
             self.sim.step_dynamic(a, self.control_period)
-
-    def step(self, action):
-        a = self._check_action(action)
-        self._advance_backend(a)
-        obs = self._get_obs(noisy=True)
-        reward, terms = self._reward()
-        return self._out(obs), reward, False, False, {**terms, **self._info()}

@@ -35,6 +35,8 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
+_max = np.maximum.reduce  # ndarray.max without its Python wrapper (called per residual)
+
 
 class StaticSolver:
     """Equilibrium solver for one (model, data) pair. Works in qpos == qvel space (hinges and
@@ -59,6 +61,7 @@ class StaticSolver:
         self.linearisations = 0  # finite-difference Jacobians of the last solve
         self.substeps = 0  # load sub-steps of the last solve (0: no continuation needed)
         self._bias = np.zeros(model.nv)
+        self._qpos = data.qpos  # a view on data's buffer, taken once (each access makes one)
 
     def _linear_parts(self) -> None:
         """Actuator map B (qfrc_actuator = B ctrl: fixed tendons, linear gains) and spring K,
@@ -84,7 +87,7 @@ class StaticSolver:
         """Generalised force imbalance (N m, N) at q, zero velocity, controls in data.ctrl
         (``tau``: the actuator forces B @ ctrl, when the caller has them)."""
         m, d = self.m, self.d
-        d.qpos[:] = q
+        self._qpos[:] = q
         mujoco.mj_kinematics(m, d)
         mujoco.mj_comPos(m, d)
         mujoco.mj_rne(m, d, 0, self._bias)  # gravity only: qvel = 0, qacc ignored
@@ -134,10 +137,11 @@ class StaticSolver:
         |r|_K; None if no step lowers the residual or max_iter is spent. On success, data
         holds the kinematics of the returned q."""
         r = self.residual(q, tau)
-        w, tol = self._w, self.tol
-        if abs(r).max() < tol:
+        w, tol2 = self._w, self.tol * self.tol
+        rr = r * r
+        if _max(rr) < tol2:  # max |r_i| < tol
             return q
-        nr = np.dot(r * r, w)  # squared energy norm
+        nr = np.dot(rr, w)  # squared energy norm
         fresh = False  # chord linearised at the current q
         for _ in range(self.max_iter):
             self.iterations += 1
@@ -146,9 +150,10 @@ class StaticSolver:
             while True:
                 q1 = q + dq if a == 1.0 else q + a * dq
                 r1 = self.residual(q1, tau)
-                if abs(r1).max() < tol:
+                rr = r1 * r1
+                if _max(rr) < tol2:
                     return q1  # data holds its kinematics (the last residual)
-                n1 = np.dot(r1 * r1, w)
+                n1 = np.dot(rr, w)
                 ok = n1 <= (1.0 - 1e-4 * a) ** 2 * nr  # Armijo on |r|_K
                 if ok or not fresh or a < 2.0 ** -12:
                     break
@@ -202,9 +207,13 @@ class StaticSolver:
             self._linear_parts()
             self._factor(q, self._B @ self.d.ctrl)
             self._stiff_ref = self.m.jnt_stiffness.copy()
-        elif not np.array_equal(self._stiff_ref, self.m.jnt_stiffness):
-            self._refresh(self.m.jnt_stiffness[self.m.dof_jntid].copy())
-            self._stiff_ref = self.m.jnt_stiffness.copy()
+            self._stiff_bytes = self._stiff_ref.tobytes()
+        else:
+            stiff = self.m.jnt_stiffness
+            if stiff.tobytes() != self._stiff_bytes:  # drift, stiffening: k moved
+                self._refresh(stiff[self.m.dof_jntid].copy())
+                self._stiff_ref = stiff.copy()
+                self._stiff_bytes = stiff.tobytes()
         k = self._k.copy()
         tau = self._B @ self.d.ctrl
         if self._anchor is None:  # the unloaded equilibrium: where continuation starts
@@ -217,6 +226,6 @@ class StaticSolver:
         if sol is None:
             raise RuntimeError("static equilibrium did not converge; lower the command or "
                                "check the stiffness parameters")
-        self._anchor = (sol.copy(), tau.copy(), k.copy())
+        self._anchor = (sol.copy(), tau, k)  # tau and k: fresh arrays, never edited in place
         # data holds the kinematics of sol (its last residual); sites are current for tip_poses
         return sol

@@ -29,6 +29,8 @@ class Creep(Effect):
         Param("tau_slow_s", "s", 3.0, 0.1, 60.0, "slow relaxation time constant", fit_start=3.0),
     )
 
+    _decay = (None, None)  # (key (dt, tau_s, tau_slow_s), the arms' decay factors (2, 1))
+
     signature_text = "residual decays within each hold, scaled by the size of the last step"
 
     @classmethod
@@ -39,6 +41,7 @@ class Creep(Effect):
 
     def reset(self, rng):
         self._x = None
+        self._decay = (None, None)
 
     def _ensure(self, u):
         if self._x is None:
@@ -49,9 +52,11 @@ class Creep(Effect):
         if dt <= 0:
             return
         x = self._x  # both arms at once: x_i <- u + (x_i - u) exp(-dt / tau_i)
+        key = (dt, float(self["tau_s"]), float(self["tau_slow_s"]))
+        if key != self._decay[0]:  # a log's samples share one dt: the factors are kept
+            self._decay = (key, np.array([[math.exp(-dt / key[1])], [math.exp(-dt / key[2])]]))
         x -= u
-        x *= ((math.exp(-dt / float(self["tau_s"])),),
-              (math.exp(-dt / float(self["tau_slow_s"])),))
+        x *= self._decay[1]
         x += u
 
     def output(self, u):
@@ -59,7 +64,7 @@ class Creep(Effect):
         a1, a2 = float(self["fraction"]), float(self["fraction_slow"])
         if a1 + a2 > 0.99:
             a2 = 0.99 - a1
-        return (1 - a1 - a2) * u + np.dot((a1, a2), self._x)
+        return (1 - a1 - a2) * u + (a1 * self._x[0] + a2 * self._x[1])
 
     def state(self):
         return {"relaxing_pressure_bar": None if self._x is None else self._x.tolist()}

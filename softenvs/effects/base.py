@@ -21,6 +21,10 @@ An effect also describes itself to the loop, each with a default, so no table el
 its sentence; default: none, and diagnose uses the effect's own first-order response, see
 softenvs.diagnose.response_signature), ``Param.grid`` (values searched for a non-smooth
 parameter), ``refit_nominal`` and ``requires(robot)`` (whether a robot can carry it at all).
+What a replay needs to know is read off the hooks where it can be: ``readout_only()`` (no hook of
+``HOOKS``: it changes only what the sensors report) and ``stateful()`` (it implements ``reset``);
+physical properties that cannot be are class attributes with a default: ``load_param`` (the
+parameter that is a load hung on the robot) and ``time_stepped`` (it needs time-stepped physics).
 
 Registries are per robot kind and filled on first use: the packages a kind's registration entry
 names (``softenvs.registration.Robot.effect_kind`` / ``effect_package``) have every module imported
@@ -252,6 +256,15 @@ class Effect:
     #: "": the signature's share of residual variance on its own; "own_commands": beyond what a
     #: linear gain on the own commands explains (for effects a nominal gain partly mimics)
     signature_beyond: ClassVar[str] = ""
+    #: the parameter that is a load hung on the robot (a payload's mass in kg, PAUL's count of
+    #: extra segments): a protocol that changes the load within a log sets it there, per block
+    #: (the DTPM's seed-002 schedule, scissor_dtpm.synth / .loop) or per row (PAUL's recorded
+    #: load, paul_segment.sim.set_load); None: the effect is not a load
+    load_param: ClassVar[str | None] = None
+    #: the effect only shows while the robot moves (inertia, a swing after a command step), so a
+    #: quasi-static solve cannot carry it: a simulator with both modes time-steps the physics when
+    #: an effect sets this (the trunk arm's ``dynamics``, softenvs.robots.trunk_arm.sim)
+    time_stepped: ClassVar[bool] = False
     #: where the class came from when a plugin registered it (softenvs.plugins): file path,
     #: module or distribution; None for the package's own effects
     origin: ClassVar[str | None] = None
@@ -303,6 +316,23 @@ class Effect:
         if cls.stage is not None:
             return float(cls.stage)
         return min((HOOK_STAGES[h] for h in cls.hooks() if h in HOOK_STAGES), default=100.0)
+
+    @classmethod
+    def readout_only(cls) -> bool:
+        """Whether the effect changes only what the sensors report, not the mechanics: it
+        implements none of ``HOOKS`` (each acts on the command, its transport or the plant), so
+        it acts through its robot's read-out methods alone (the trunk's ``response``, PAUL's
+        ``sensor_strain`` / ``sensor_response``). A replay may solve the mechanics without it
+        (and cache them across its parameters)."""
+        return not cls.hooks()
+
+    @classmethod
+    def stateful(cls) -> bool:
+        """Whether the effect carries a state from one command to the next: it implements
+        ``reset``, where that state starts. A replay then depends on the path of the commands,
+        so it restarts the effect wherever the protocol restarts the robot (e.g. the DTPM's load
+        blocks, each from the home pose) instead of running a whole log in one simulator."""
+        return getattr(cls, "reset") is not getattr(Effect, "reset")
 
     @classmethod
     def requires(cls, robot) -> bool:

@@ -16,6 +16,7 @@ class Payload(Effect):
     name = "payload"
     # a tip weight trades against stiffness, lengths and the connector lever: refit them all
     refit_nominal = None
+    load_param = "mass_kg"
     params = (Param("mass_kg", "kg", 0.010, 0.0, 0.2, "tip mass", fit_start=0.002),)
     signature_text = "residual along gravity that scales with the lever arm at the distal tip"
     signature_beyond = "own_commands"

@@ -87,7 +87,7 @@ class PaulSimulator:
         if n == self.load:
             return
         self.load = n
-        if not any(getattr(e, "uses_load", False) for e in self.effects):
+        if not any(type(e).load_param is not None for e in self.effects):
             return
         self._build()
         self.q = np.zeros(self.model.nq)

@@ -59,7 +59,6 @@ from .synth import synth as _synth
 
 ENC_STEP_DEG = 360.0 / 4096  # one count of the 12-bit encoder (deg)
 MECH = ("servo1_offset_deg", "servo2_offset_deg")
-PER_BLOCK = ("payload", "clearance")  # a load per block / a state that restarts at home
 
 
 class OffsetScissorSim(ScissorSim):
@@ -132,9 +131,10 @@ class DtpmAdapter(LoopAdapter):
         off = np.deg2rad([vals["servo1_offset_deg"], vals["servo2_offset_deg"]])
         n = len(log)
         out = np.zeros((n, 5))
-        # without a per-block load or state the equilibria do not depend on the path (each static
-        # solve starts from the rigid pose), so one sim replays the whole log
-        per_block = any(e.name in PER_BLOCK for e in effects)
+        # without a per-block load (Effect.load_param) or a state (Effect.stateful: it restarts
+        # with each block at home) the equilibria do not depend on the path (each static solve
+        # starts from the rigid pose), so one sim replays the whole log
+        per_block = any(type(e).load_param is not None or type(e).stateful() for e in effects)
         sim = None
         for b, idx in enumerate(np.array_split(np.arange(n), len(LOADS_KG))):
             if len(idx) == 0:
@@ -143,8 +143,9 @@ class DtpmAdapter(LoopAdapter):
                 effs = []
                 for e in effects:
                     params = dict(e.to_dict())
-                    if e.name == "payload":
-                        params["mass_kg"] = float(e["mass_kg"]) * LOADS_KG[b] / LOADS_KG[-1]
+                    load = type(e).load_param
+                    if load is not None:  # the heaviest block's load, scaled to block b
+                        params[load] = float(e[load]) * LOADS_KG[b] / LOADS_KG[-1]
                     effs.append(type(e)(robot, **params))
                 sim = OffsetScissorSim(robot, effs, horn_offset_rad=off)  # home, offset
                 if collect is not None:

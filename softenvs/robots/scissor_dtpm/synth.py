@@ -84,7 +84,7 @@ def synth(n_commands: int, seed: int, effects=None, sampling: str = "uniform",
         U = _approach(U, rng)
     n = len(U)
     base = parse_effects(effects, robot)
-    with_payload = any(e.name == "payload" for e in base)
+    with_payload = any(type(e).load_param is not None for e in base)  # a load: payload
     blocks = np.array_split(np.arange(n), len(LOADS_KG))
     pos = np.zeros((n, 3))
     load = np.zeros(n)
@@ -95,8 +95,8 @@ def synth(n_commands: int, seed: int, effects=None, sampling: str = "uniform",
         effs = []
         for e in base:
             params = dict(e.to_dict())
-            if e.name == "payload":
-                params["mass_kg"] = LOADS_KG[b]
+            if type(e).load_param is not None:  # the protocol's load of block b
+                params[type(e).load_param] = LOADS_KG[b]
             effs.append(type(e)(robot, **params))
         sim = ScissorSim(robot, effs)
         sim.reset(np.random.default_rng(rng.integers(2**63)))

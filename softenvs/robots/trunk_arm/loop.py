@@ -38,11 +38,10 @@ from ...loop.generic import ChannelGroup, LoopAdapter, NominalParam
 from . import spec as tspec
 from .logfile import load_trunk_log
 from .sensors import SensorSpec, divider_voltage
-from .sim import TrunkSimulator
+from .sim import TrunkSimulator, strip_response
 from .logfile import ENV_ID, TrunkLog
 from .synth import synth as _synth
 
-SENSOR_EFFECTS = ("sensor_nonlinearity",)  # read-out only: no hook touches the mechanics
 MECH = ("EI_scale", "EA_scale", "gain_scale")
 
 
@@ -167,11 +166,11 @@ class TrunkAdapter(LoopAdapter):
         if unknown:
             raise ValueError(f"unknown nominal parameter(s) {sorted(unknown)} for {ENV_ID}")
         vals = {p.name: float(nominal_values.get(p.name, p.start)) for p in self.nominal}
-        mech = [e for e in effects if e.name not in SENSOR_EFFECTS]
-        sens = [e for e in effects if e.name in SENSOR_EFFECTS]
+        mech = [e for e in effects if not type(e).readout_only()]  # Effect.readout_only
         P, E, dts, marks, Q = self._mechanics(vals, mech, log)
         R0, G = self.sensor_spec(vals).per_strip(3)
-        V = self.readout(E, dts, G, R0, sens[0] if sens else None)
+        V = self.readout(E, dts, G, R0, strip_response(e for e in effects
+                                                         if type(e).readout_only()))
         return np.column_stack([P, V[marks]])
 
     def fitted_robot(self, nominal_values: dict) -> tspec.RobotSpec:
@@ -189,7 +188,7 @@ class TrunkAdapter(LoopAdapter):
         """The replay's frame positions and orientations and strip voltages as a TrunkLog."""
         pred = self.simulate(nominal_values, effects, log)
         vals = {p.name: float(nominal_values.get(p.name, p.start)) for p in self.nominal}
-        Q = self._mechanics(vals, [e for e in effects if e.name not in SENSOR_EFFECTS], log)[4]
+        Q = self._mechanics(vals, [e for e in effects if not type(e).readout_only()], log)[4]
         roles = self.robot.tip_sensor_names()
         return TrunkLog(log.t.copy(), log.u.copy(),
                         {r: pred[:, 3 * i:3 * i + 3].copy() for i, r in enumerate(roles)},

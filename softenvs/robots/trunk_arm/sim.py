@@ -27,6 +27,12 @@ from .configuration import configuration_from_poses
 from .sensors import SensorSpec, divider_voltage
 
 
+def strip_response(effects):
+    """The effect whose read-out hook ``response(e, gauge, dt)`` replaces the strips' linear law
+    (softenvs.robots.trunk_arm.effects; ``sensor_nonlinearity``), or None: the first that has it."""
+    return next((e for e in effects if callable(getattr(e, "response", None))), None)
+
+
 class TrunkSimulator(Simulator):
     """One trunk arm with effects, the motion-capture measurement and the 12 strips.
 
@@ -41,8 +47,8 @@ class TrunkSimulator(Simulator):
         measurement = measurement or Measurement(noise_m=1e-4)
         self.sensors = sensors or SensorSpec()
         self._R0, self._G = self.sensors.per_strip(robot.n_segments)
-        self._nonlin = next((e for e in effects if e.name == "sensor_nonlinearity"), None)
-        self.time_stepped = any(e.name == "dynamics" for e in effects)
+        self._nonlin = strip_response(effects)
+        self.time_stepped = any(type(e).time_stepped for e in effects)  # Effect.time_stepped
         super().__init__(robot, list(effects), measurement, builder=tspec)
         m = self.model
         self._strips = np.array([m.tendon(n).id for n in robot.strip_names()])

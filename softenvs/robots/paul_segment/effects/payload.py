@@ -26,7 +26,7 @@ class Payload(Effect):
     """
 
     signature_text = "tip pulled back toward the vertical and stretched, more the more it bends"
-    uses_load = True  # PaulSimulator.set_load rebuilds the body with the recorded count
+    load_param = "segments"  # PaulSimulator.set_load rebuilds the body with the recorded count
 
     name = "payload"
     robots = ("paul",)

@@ -19,6 +19,7 @@ class Payload(Effect):
     name = "payload"
     robots = ("dtpm",)
     signature_text = "the gravity sensor reads a load; sag grows with it"
+    load_param = "mass_kg"  # the protocol's load blocks set it (synth, loop)
     params = (Param("mass_kg", "kg", 0.15, 0.0, 0.35, "mass on the gravity sensor",
                     fit_start=0.05),)
 

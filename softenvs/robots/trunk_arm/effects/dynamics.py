@@ -22,6 +22,7 @@ class Dynamics(Effect):
     name = "dynamics"
     robots = ("trunk",)
     signature_text = "frames oscillate within holds after command steps"
+    time_stepped = True  # TrunkSimulator time-steps the physics when an effect sets it
     params = (
         Param("damping_scale", "1", 0.25, 0.01, 1.0,
               "factor on every joint's damping (1: the nominal, quasi-statically settled arm)",

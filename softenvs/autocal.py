@@ -14,9 +14,16 @@ A round: diagnose the current model (``diagnose(fit)`` -> the document of
   in the class-balanced ranking whose improvement is significant), check its improvement's 95 %
   block-bootstrap interval has a lower bound > 0, refit the whole model with it
   (``fit_with(fit, name)``) and keep it when the refit's held-out error falls by more than
-  ``min_gain`` (fraction); a kept effect starts the next round, a rejected one stops.
+  ``min_gain`` (fraction); a kept effect starts the next round, a rejected one stops;
+- backward step (with ``fit_without``): after a round keeps an effect, each effect added in an
+  earlier round is tried out once: refit without it, starting from the current fit
+  (``fit_without(fit, name)``); when the held-out error does not rise by more than ``min_gain``
+  (fraction) the effect is no longer needed and is dropped (the round's ``removed``: effect,
+  error with it ``before`` and without it ``after``). One refit per earlier effect per round; a
+  dropped effect is not added again (the selection stops if the verdict names it once more).
 
-Like scikit-learn's SequentialFeatureSelector (forward), but the stopping rule is the verdict and
+Stepwise selection (scikit-learn's SequentialFeatureSelector, forward, with one backward pass
+after each addition), but the stopping rule is the verdict and
 each step's significance, not a fixed number of features. Each round is recorded (``ROUND_KEYS``;
 ``ranking``: the round's first three candidates with improvement and 95 % interval)
 and the rounds go into the model file's ``rounds`` field.
@@ -26,12 +33,12 @@ from __future__ import annotations
 
 #: keys of a recorded round; errors in ``unit`` (mm for the flagship, noise units for the loop)
 ROUND_KEYS = ("round", "verdict", "added", "improvement", "improvement_ci95", "before", "after",
-              "noise_floor", "unit", "kept", "stop", "before_mm", "after_mm", "ranking")
+              "noise_floor", "unit", "kept", "stop", "before_mm", "after_mm", "ranking", "removed")
 
 
 def forward_select(fit, diagnose, fit_with, error, *, min_gain: float = 0.02,
                    max_rounds: int | None = None, unit: str = "mm", floor_key=None,
-                   error_mm=None, progress=None):
+                   error_mm=None, progress=None, fit_without=None):
     """Forward selection of effects (module docstring).
 
     fit: the current model's fit result. diagnose(fit) -> diagnose document. fit_with(fit, name)
@@ -40,6 +47,9 @@ def forward_select(fit, diagnose, fit_with, error, *, min_gain: float = 0.02,
     ``noise_floor_mm`` for the flagship and 1 in the loop's noise units).
     error_mm(fit) -> held-out RMSE of the primary position (mm), recorded as ``before_mm`` /
     ``after_mm`` (default: ``error``).
+    fit_without(fit, name) -> the refit with effect ``name`` taken out (the backward step; None:
+    forward only). ``removed``: [{effect, before, after}] dropped in the round (errors in ``unit``:
+    with the effect, then without it).
     progress(text): one line per round. Returns (final fit, rounds: list of dicts with
     ``ROUND_KEYS``; the last round says why the selection stopped in ``stop``)."""
     if not 0 <= min_gain < 1:
@@ -48,6 +58,7 @@ def forward_select(fit, diagnose, fit_with, error, *, min_gain: float = 0.02,
                                                                     d.get("noise_floor_mm")))
     error_mm = error_mm or error
     rounds = []
+    added, dropped = [], set()  # effects added by earlier rounds still in the model; removed ones
     k = 0
     while max_rounds is None or k < max_rounds:
         k += 1
@@ -60,7 +71,7 @@ def forward_select(fit, diagnose, fit_with, error, *, min_gain: float = 0.02,
              "noise_floor": floor_key(doc), "unit": unit, "kept": False, "stop": None,
              "before_mm": float(error_mm(fit)), "after_mm": None,
              "ranking": [{k: x.get(k) for k in ("effect", "improvement", "improvement_ci95")}
-                         for x in doc.get("ranking", [])[:3]]}
+                         for x in doc.get("ranking", [])[:3]], "removed": []}
         rounds.append(r)
         if kind == "explained":
             r["stop"] = ("explained: the held-out error is within the noise and the residual "
@@ -74,6 +85,9 @@ def forward_select(fit, diagnose, fit_with, error, *, min_gain: float = 0.02,
         row = next(x for x in doc["ranking"] if x["effect"] == top)
         ci = row.get("improvement_ci95")
         r.update(added=top, improvement=row.get("improvement"), improvement_ci95=ci)
+        if top in dropped:
+            r["stop"] = f"{top}: removed by an earlier round's backward step; not added again"
+            break
         if ci is None or ci[0] is None or not ci[0] > 0:
             r["stop"] = f"{top}: its improvement is not significant (95 % CI {ci})"
             break
@@ -88,6 +102,19 @@ def forward_select(fit, diagnose, fit_with, error, *, min_gain: float = 0.02,
                          f"more than {100 * min_gain:g} % from {before:.4g} {unit}")
             break
         fit = new
+        if fit_without is not None:
+            for name in list(added):
+                cur = float(error(fit))
+                out = fit_without(fit, name)
+                e = float(error(out))
+                if e <= (1.0 + min_gain) * cur:
+                    r["removed"].append({"effect": name, "before": cur, "after": e})
+                    added.remove(name)
+                    dropped.add(name)
+                    fit = out
+                    if progress:
+                        progress(f"round {k}: removing {name} ({cur:.4g} -> {e:.4g} {unit})")
+        added.append(top)
     else:
         if rounds:
             rounds[-1]["stop"] = rounds[-1]["stop"] or f"max_rounds = {max_rounds} reached"
@@ -111,6 +138,9 @@ def round_line(r: dict) -> str:
         head += f", held-out {r['before']:.4g} {r['unit']}"
     if fl is not None:
         head += f" (floor {fl:.4g})"
+    for x in r.get("removed") or []:
+        head += (f", - {x['effect']} (held-out {x['before']:.4g} -> {x['after']:.4g} "
+                 f"{r['unit']} without it)")
     return head + (f"; stop: {r['stop']}" if r.get("stop") else "")
 
 

@@ -275,7 +275,7 @@ def diagnose(log: Log, env: str, robot, model_effects: dict | None = None,
              start_nominal: dict | None = None, train_fraction: float = 0.8,
              processes: int = 2, progress=None, log_name: str = "",
              candidates: list | None = None, screen: int | None = None,
-             ray: str | None = None) -> tuple[dict, dict]:
+             ray: str | None = None, base: FitResult | None = None) -> tuple[dict, dict]:
     """Returns (the JSON document, extras for the report: fits and correlations).
 
     candidates: names to try (default: every candidate of the robot). screen: fit only the
@@ -283,9 +283,11 @@ def diagnose(log: Log, env: str, robot, model_effects: dict | None = None,
     most residual variance; the others are listed in ``considered`` as screened out. The
     document's ``verdict`` and ``ranking[i]["improvement_ci95"]`` come from softenvs.verdict.
     processes, ray: where the candidate fits run (softenvs.parallel.map_unordered: a pool of
-    ``processes`` workers, or Ray tasks on "local" or a cluster's address)."""
+    ``processes`` workers, or Ray tasks on "local" or a cluster's address). base: the current
+    model already fitted to this log (a FitResult of ``model_effects`` with this
+    ``train_fraction``), used as the baseline instead of refitting it."""
     steps = diagnose_steps(log, env, robot, model_effects, start_nominal, train_fraction,
-                           progress, log_name, candidates, screen)
+                           progress, log_name, candidates, screen, base)
     return drive(steps, lambda jobs: map_unordered(_fit_candidate, jobs, processes, ray=ray))
 
 
@@ -313,7 +315,7 @@ def diagnose_many(calls, processes: int = 2, ray: str | None = None,
 def diagnose_steps(log: Log, env: str, robot, model_effects: dict | None = None,
                    start_nominal: dict | None = None, train_fraction: float = 0.8,
                    progress=None, log_name: str = "", candidates: list | None = None,
-                   screen: int | None = None):
+                   screen: int | None = None, base: FitResult | None = None):
     """``diagnose`` as steps (softenvs.parallel.drive): fits the baseline here, yields the
     candidate jobs (arguments of ``_fit_candidate``), is sent their results ((name, FitResult)
     pairs in any order, consumed as they come) and returns (doc, extras)."""
@@ -325,8 +327,12 @@ def diagnose_steps(log: Log, env: str, robot, model_effects: dict | None = None,
              and (candidates is None or n in candidates)]
     if progress:
         progress(0, len(cands) + 1, "fitting the current model")
-    base = Calibrator(log, env, robot, model_effects or {}, start_nominal=start_nominal,
-                      train_fraction=train_fraction).fit()
+    if base is None:
+        base = Calibrator(log, env, robot, model_effects or {}, start_nominal=start_nominal,
+                          train_fraction=train_fraction).fit()
+    elif (sorted(e.name for e in base.effects) != sorted(model_effects or {})
+          or len(base.sim_pos) != len(log)):
+        raise ValueError("base: a fit of another model or log than the one diagnosed")
     res = base.residual(log)
     sig = signatures(log, robot, res, base.train, base)
     screened = []
@@ -424,7 +430,9 @@ def auto_calibrate(log: Log, env: str, robot, effects: dict | None = None,
     """Add effects one at a time, driven by the verdict (softenvs.autocal.forward_select): each
     round diagnoses the current model, stops at ``explained`` or ``unexplained``, else adds the
     verdict's top candidate when its improvement is significant (95 % CI lower bound > 0) and the
-    full refit lowers held-out error by more than min_gain (fraction).
+    full refit lowers held-out error by more than min_gain (fraction); after each addition, each
+    earlier effect is refitted out once and dropped when the error rises by no more than min_gain
+    (the backward step; the round's ``removed``).
 
     candidates / screen: as diagnose's (which effects each round may try). Returns (final
     FitResult, rounds: [softenvs.autocal.ROUND_KEYS], errors in mm). Each round's verdict uses
@@ -436,9 +444,11 @@ def auto_calibrate(log: Log, env: str, robot, effects: dict | None = None,
                     train_fraction=train_fraction, progress=progress)
 
     def diag(f):
+        # f is the current model fitted to this log: the round's baseline, not refitted
         doc, ex = diagnose(log, env, robot, {e.name: e.to_dict() for e in f.effects},
                            start_nominal=f.nominal, train_fraction=train_fraction,
-                           processes=processes, candidates=candidates, screen=screen, ray=ray)
+                           processes=processes, candidates=candidates, screen=screen, ray=ray,
+                           base=f)
         floor = auto_floor_mm(log, ex["base"])
         if floor < doc["noise_floor_mm"]:  # the verdict again, at the residual's floor
             verdict.attach(doc, _verdict(log, ex["base"], [(r["effect"], ex["fits"][r["effect"]])
@@ -452,8 +462,14 @@ def auto_calibrate(log: Log, env: str, robot, effects: dict | None = None,
         return fit_model(log, env, robot, **kw, train_fraction=train_fraction,
                          progress=progress)
 
+    def fit_without(f, name):
+        kw = start_from(f)
+        del kw["effects"][name]
+        return fit_model(log, env, robot, **kw, train_fraction=train_fraction,
+                         progress=progress)
+
     return forward_select(fit, diag, fit_with, lambda f: f.heldout_rmse_mm, min_gain=min_gain,
-                          max_rounds=max_rounds, unit="mm")
+                          max_rounds=max_rounds, unit="mm", fit_without=fit_without)
 
 
 __all__ = ["diagnose", "auto_calibrate", "auto_floor_mm", "signatures", "noise_floor_mm", "data_checks", "candidates_for",

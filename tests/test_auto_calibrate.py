@@ -74,10 +74,59 @@ def test_rounds_follow_the_verdict_and_stop_where_they_should():
     assert fit == 1.0 and rounds[0]["kept"] is False and "does not fall" in rounds[0]["stop"]
 
 
+def test_backward_step_drops_an_earlier_effect_the_later_ones_make_unneeded():
+    """Stub loop, the fit a frozenset of effects: 'a' stands in for 'b' alone; once 'b' and 'c'
+    are in, 'a' adds nothing, so round 3's backward step drops it (one refit per earlier effect,
+    from the current fit); 'c' is kept because leaving it out raises the error."""
+    err = {frozenset(): 1.0, frozenset("a"): 0.5, frozenset("ac"): 0.3, frozenset("abc"): 0.1,
+           frozenset("bc"): 0.1005, frozenset("ab"): 0.4, frozenset("c"): 0.6, frozenset("b"): 0.5}
+    da, dc, db = (_doc("partial", [("a", 0.5, [0.4, 0.6])]),
+                  _doc("effect", [("c", 0.4, [0.3, 0.5])]),
+                  _doc("effect", [("b", 0.6, [0.5, 0.7])]))
+    docs = iter([da, dc, db, _doc("explained", [])])
+    tried = []
+
+    def without(f, n):
+        tried.append((sorted(f), n))
+        return f - {n}
+    fit, rounds = forward_select(frozenset(), lambda f: next(docs), lambda f, n: f | {n},
+                                 lambda f: err[f], fit_without=without)
+    assert [r["added"] for r in rounds] == ["a", "c", "b", None]
+    assert tried == [(["a", "c"], "a"), (["a", "b", "c"], "a"), (["b", "c"], "c")]
+    assert rounds[1]["removed"] == [] and rounds[0]["removed"] == []
+    assert rounds[2]["removed"] == [{"effect": "a", "before": 0.1, "after": 0.1005}]
+    assert fit == frozenset("bc") and rounds[-1]["stop"].startswith("explained")
+    assert "- a (held-out 0.1 -> 0.1005 mm without it)" in round_line(rounds[2])
+
+    # a dropped effect named again by the verdict stops the selection instead of cycling
+    docs = iter([da, dc, db, _doc("effect", [("a", 0.1, [0.05, 0.2])])])
+    fit, rounds = forward_select(frozenset(), lambda f: next(docs), lambda f, n: f | {n},
+                                 lambda f: err.get(f, 0.09), fit_without=without)
+    assert fit == frozenset("bc") and "not added again" in rounds[-1]["stop"]
+
+
+def test_a_round_reuses_the_current_fit_and_refuses_another_models():
+    """diagnose(base=fit) takes the current model's fit as the baseline (auto-calibration's rounds
+    do: their model is fitted already) and refuses a fit of another model or log."""
+    from softenvs.diagnose import diagnose
+    from softenvs.fit import fit_model
+
+    log = _log("ours", ("creep",), 8, SEED, None)
+    nominal = fit_model(log, ENV, ROBOT, {})
+    doc, ex = diagnose(log, ENV, ROBOT, {}, candidates=["creep"], processes=1, base=nominal)
+    assert ex["base"] is nominal and doc["baseline"]["heldout_rmse_mm"] == round(
+        nominal.heldout_rmse_mm, 4)
+    with pytest.raises(ValueError, match="another model or log"):
+        diagnose(log, ENV, ROBOT, {"creep": {}}, candidates=["delay"], processes=1, base=nominal)
+    with pytest.raises(ValueError, match="another model or log"):
+        diagnose(log.subset(np.arange(len(log)) < 40), ENV, ROBOT, {}, candidates=["creep"],
+                 processes=1, base=nominal)
+
+
 # ------------------------------------------------------ hidden pairs and a triple, both sims
-# the (simulator, hidden effects) runs checked so far (docs/loop.md, 'Several effects')
-RUNS = [("ours", ("creep", "hysteresis")), ("foreign", ("creep", "hysteresis")),
-        ("ours", ("drift", "stiffening")), ("foreign", ("drift", "stiffening"))]
+# every pair of CASES on both simulators (their rounds: docs/loop.md, 'Several effects'); the
+# triple's runs take 6-10 min of CPU each, too long for the suite: bench/bench_auto_calibrate.py
+RUNS = [(sim, hidden) for hidden in CASES if len(hidden) == 2 for sim in ("ours", "foreign")]
 
 
 @pytest.mark.slow
@@ -88,6 +137,9 @@ def test_auto_adds_every_hidden_effect_and_nothing_else(sim, hidden, tmp_path):
     for r in rounds:
         print(f"measured: {sim} {'+'.join(hidden)}: {round_line(r)}")
     kept = [r["added"] for r in rounds if r["kept"]]
+    removed = [x["effect"] for r in rounds for x in r["removed"]]
+    for x in removed:
+        kept.remove(x)
     assert sorted(kept) == sorted(hidden), rounds
     assert sorted(e.name for e in fit.effects) == sorted(hidden)
     assert all(r["improvement_ci95"][0] > 0 for r in rounds if r["kept"])

@@ -1,6 +1,5 @@
 """Proof on data with a hidden effect: diagnose names it and adding it cuts held-out error."""
 
-import numpy as np
 import pytest
 
 from softenvs.diagnose import candidates_for, diagnose
@@ -31,14 +30,11 @@ def test_single_hidden_effect_ranks_first_and_cuts_error(effect):
 
 
 @pytest.mark.slow
-def test_two_hidden_effects_top_three_and_two_rounds_find_both():
-    from softenvs.diagnose import auto_calibrate
-
+def test_two_hidden_effects_are_both_in_the_top_three():
+    """Creep and crosstalk hidden together, all nine candidates: both rank in the top three and
+    the verdict names one of them first. Adding such effects one at a time (auto-calibration) is
+    tests/test_auto_calibrate.py's (pairs) and bench/bench_auto_calibrate.py's (the triple)."""
     hidden = {"creep", "crosstalk"}
-    log = _log(sorted(hidden), seed=4)
-    doc, _ = diagnose(log, ENV, ROBOT)
+    doc, _ = diagnose(_log(sorted(hidden), seed=4), ENV, ROBOT)
     assert hidden <= {r["effect"] for r in doc["ranking"][:3]}, doc["ranking"][:4]
-    fit, rounds = auto_calibrate(log, ENV, ROBOT)
-    kept = [r["added"] for r in rounds if r["kept"]]
-    assert set(kept[:2]) == hidden, rounds
-    assert fit.heldout_rmse_mm <= 1.5 * doc["noise_floor_mm"]
+    assert doc["verdict"]["effects"][0] in hidden, doc["verdict"]

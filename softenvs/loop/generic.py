@@ -709,8 +709,9 @@ def auto_calibrate(log, adapter, effects: dict | None = None, train_fraction: fl
     """Add effects one at a time, driven by the verdict (softenvs.autocal.forward_select, the
     flagship's rule): stop at ``explained`` / ``unexplained``, else add the verdict's top
     candidate when its improvement is significant and the refit lowers the held-out score
-    (noise units) by more than min_gain. Returns (CalibResult, rounds: softenvs.autocal
-    ROUND_KEYS, before/after in noise units, before_mm/after_mm of the primary group)."""
+    (noise units) by more than min_gain, with the backward step after each addition. Returns
+    (CalibResult, rounds: softenvs.autocal ROUND_KEYS, before/after in noise units,
+    before_mm/after_mm of the primary group)."""
     from ..autocal import forward_select
 
     fit = calibrate(log, adapter, effects or {}, train_fraction, start_nominal)
@@ -722,9 +723,13 @@ def auto_calibrate(log, adapter, effects: dict | None = None, train_fraction: fl
     def fit_with(f, name):
         return calibrate(log, adapter, {**f.effect_dict(), name: {}}, train_fraction, f.nominal)
 
+    def fit_without(f, name):
+        return calibrate(log, adapter, {k: v for k, v in f.effect_dict().items() if k != name},
+                         train_fraction, f.nominal)
+
     return forward_select(fit, diag, fit_with, lambda f: f.heldout_score, min_gain=min_gain,
                           max_rounds=max_rounds, unit="noise units",
-                          error_mm=lambda f: f.heldout_rmse_mm)
+                          error_mm=lambda f: f.heldout_rmse_mm, fit_without=fit_without)
 
 
 __all__ = ["LoopAdapter", "NominalParam", "ChannelGroup", "CalibResult", "calibrate",

@@ -99,8 +99,8 @@ def test_dtpm_replay_restarts_a_stateful_effect_per_block():
         ran: list = []
         A._mechanics(vals, [eff], log, collect=ran)
         assert len(ran) == blocks, (eff.name, len(ran))
-        # the DTPM simulator ignores both (it applies its own effects' methods only): the same
-        # solves up to the static solver's tolerance (its chord Hessian carries over)
+        # at their defaults both leave the mechanism as it is (a gain of 1 on the targets): the
+        # same solves up to the static solver's tolerance (its chord Hessian carries over)
         assert np.allclose(A.simulate(nom, [eff], log), P0, atol=1e-6, rtol=0)
     ran = []
     A._mechanics(vals, [A.make_effect("payload", {"mass_kg": 0.30})], log, collect=ran)
@@ -117,3 +117,41 @@ def test_trunk_replay_leaves_a_readout_only_effect_out_of_the_mechanics():
     P0 = A.simulate(nom, [], log)
     # no framework hook, no ``response``: out of the mechanics and of the strip read-out
     assert np.array_equal(A.simulate(nom, [_Readout(A.robot)], log), P0)
+
+
+class _Encoder(Effect):
+    """Plugin-style DTPM read-out: the encoders read a fixed offset (rad)."""
+
+    name = "test_encoder"
+    robots = ("dtpm",)
+    params = (Param("offset_rad", "rad", 0.01, -0.1, 0.1, "encoder offset"),)
+
+    def encoder(self, theta):
+        return np.asarray(theta, float) + float(self["offset_rad"])
+
+
+def test_dtpm_sim_applies_any_effects_command_hook_and_encoder():
+    """The DTPM simulator finds effects by what they implement, not by name: a plugin's
+    ``on_command`` scales the servo targets (and moves the platform), a plugin's ``encoder``
+    shifts the encoder reading; with the built-in quantization both compose in order."""
+    from softenvs.robots.scissor_dtpm import kinematics as K
+    from softenvs.robots.scissor_dtpm import spec as dspec
+    from softenvs.robots.scissor_dtpm.sim import ScissorSim
+
+    robot = dspec.RobotSpec()
+    pwm = K.angle_to_pwm(np.array(robot.theta_ref) + np.array([0.05, -0.04]))
+    sims = {k: ScissorSim(robot, e) for k, e in (
+        ("none", []), ("gain", [_Gain(robot, k=1.02)]), ("enc", [_Encoder(robot)]),
+        ("both", [effect_class("quantization", "dtpm")(robot), _Encoder(robot)]))}
+    for s in sims.values():
+        s.command(pwm)
+        s.solve_static()
+    t0 = sims["none"].target
+    assert np.allclose(sims["gain"].target, 1.02 * t0)
+    assert np.linalg.norm(sims["gain"].platform_position()
+                          - sims["none"].platform_position()) > 1e-4  # m
+    assert np.allclose(sims["enc"].encoder_angles(), sims["none"].encoder_angles() + 0.01)
+    q = effect_class("quantization", "dtpm")(robot)
+    assert np.allclose(sims["both"].encoder_angles(),
+                       q.encoder(sims["both"].servo_angles()) + 0.01)
+

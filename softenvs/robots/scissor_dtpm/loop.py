@@ -81,9 +81,7 @@ class OffsetScissorSim(ScissorSim):
         return super().platform_position() + self.frame_offset
 
     def encoder_angles(self) -> np.ndarray:
-        a = self.servo_angles() - self.horn_offset  # in the encoder's frame
-        q = self._by.get("quantization")
-        return q.encoder(a) if q is not None else a
+        return self._encode(self.servo_angles() - self.horn_offset)  # in the encoder's frame
 
 
 class DtpmAdapter(LoopAdapter):

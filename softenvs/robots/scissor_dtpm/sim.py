@@ -62,7 +62,11 @@ class ScissorSim:
                           if opts.play_rad else None)
         self._site = m.site("platform_center").id
         self._load_sensor = m.sensor("load_force").adr[0]
-        self._by = {e.name: e for e in self.effects}
+        # effects by what they implement (effects/__init__.py), never by name
+        self._on_command = [e for e in self.effects if e.implements("on_command")]
+        self._encoders = [e for e in self.effects if callable(getattr(e, "encoder", None))]
+        self._play = next((e for e in self.effects if all(
+            callable(getattr(e, m, None)) for m in ("candidate", "slip", "commit"))), None)
         # dspec.rigid_qpos as a map: its hinge angles are affine in the servo turns (read once
         # from it), its two platform slides follow the analytic midpoint
         ref = np.array(self.robot.theta_ref, float)
@@ -111,8 +115,9 @@ class ScissorSim:
             raise ValueError(f"command must be two finite PWM values (us), got {pwm}")
         self.commanded = pwm.copy()
         target = K.pwm_to_angle(pwm)
-        q = self._by.get("quantization")
-        self.target = q.on_command(target, self.t) if q is not None else target
+        for e in self._on_command:  # e.g. quantization: the target on the encoder's count grid
+            target = e.on_command(target, self.t)
+        self.target = target
 
     def advance(self, dt: float) -> None:
         """Let dt seconds pass with the commands held (no effect here evolves in time)."""
@@ -133,7 +138,7 @@ class ScissorSim:
         # rigid pose it finds the loaded one that grows continuously from it.
         self.q = self._rigid_qpos(self.target)
         self._q_theta = self.target.copy()
-        clr = self._by.get("clearance")
+        clr = self._play
         if clr is None:
             self.q, _ = self.solver.solve(self.q, self.target)
         else:
@@ -171,7 +176,7 @@ class ScissorSim:
         mujoco.mj_forward(m, d)
         self.q = d.qpos.copy()
         self._q_theta = self.link_angles()
-        clr = self._by.get("clearance")
+        clr = self._play
         if clr is not None:
             clr.commit(self.target, self.q[self._play_dof])
         self._key = None
@@ -201,9 +206,13 @@ class ScissorSim:
 
     def encoder_angles(self) -> np.ndarray:
         """What the servos' encoders report (rad)."""
-        a = self.servo_angles()
-        q = self._by.get("quantization")
-        return q.encoder(a) if q is not None else a
+        return self._encode(self.servo_angles())
+
+    def _encode(self, a: np.ndarray) -> np.ndarray:
+        """Encoder reading (rad) of shaft angles ``a`` (rad): each ``encoder`` effect in turn."""
+        for e in self._encoders:
+            a = e.encoder(a)
+        return a
 
     def load_reading(self) -> float:
         """Gravity sensor: the force the platform exerts on the load, as a mass (kg), clipped

@@ -29,7 +29,7 @@ demo: install
 	$(BIN)/softenvs demo --out demo_out --force
 
 test: install-dev
-	$(BIN)/python -m pytest -q -n auto
+	$(BIN)/python -m pytest -q -n auto --dist worksteal
 
 bench: install
 	$(BIN)/python bench/bench_quasistatic.py

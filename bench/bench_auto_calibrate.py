@@ -6,8 +6,8 @@ Run by hand: ``python bench/bench_auto_calibrate.py --sim ours --hidden creep,hy
 ``--sim ours`` synthesises the log with softenvs' simulator, ``foreign`` with the independent one
 of the tests (tests/foreign_sim.py, raw korn2026 EM format). Prints each round (the CLI's line),
 the effects kept, and the CPU and wall time of the selection (one process); every fit's CPU time
-and evaluations with ``--fits``. The tests run the pairs (tests/test_auto_calibrate.py ``RUNS``);
-this runs any case, e.g. the triples, whose cost keeps them out of the suite (docs/loop.md).
+and evaluations with ``--fits``. The tests run the pairs and the triple on both simulators
+(tests/test_auto_calibrate.py ``RUNS``); this runs any case alone, with its cost.
 """
 
 from __future__ import annotations

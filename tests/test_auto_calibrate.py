@@ -8,7 +8,7 @@ nothing, the first round's verdict is explained; the channel loop through the CL
 Each round of auto-calibration runs a whole diagnosis; to keep the file short every case tries
 only the hidden effects plus the rivals that stand in for them (``CASES``: drift and asymmetry
 for creep and hysteresis, creep and hysteresis for delay's first-sample error, creep and payload
-for drift and stiffening), not all nine candidates."""
+for drift and stiffening, drift for the triple), not all nine candidates."""
 
 import json
 
@@ -124,9 +124,9 @@ def test_a_round_reuses_the_current_fit_and_refuses_another_models():
 
 
 # ------------------------------------------------------ hidden pairs and a triple, both sims
-# every pair of CASES on both simulators (their rounds: docs/loop.md, 'Several effects'); the
-# triple's runs take 6-10 min of CPU each, too long for the suite: bench/bench_auto_calibrate.py
-RUNS = [(sim, hidden) for hidden in CASES if len(hidden) == 2 for sim in ("ours", "foreign")]
+# every case of CASES (the pairs and the triple) on both simulators (their rounds: docs/loop.md,
+# 'Several effects'); the triple is the longest: 5-10 min of CPU each
+RUNS = [(sim, hidden) for hidden in CASES for sim in ("ours", "foreign")]
 
 
 @pytest.mark.slow

@@ -250,3 +250,16 @@ def test_render_rgb_array_from_the_side_camera(env_id):
     assert img.std() > 5  # something is drawn
     env.close()
     assert _make(env_id).unwrapped.render() is None  # no render_mode: nothing
+
+
+def test_a_robot_env_without_its_hooks_cannot_be_made():
+    """_get_obs, _reward and _sample_goal are abstract: an env class lacking one fails at
+    construction, naming it, not at its first step."""
+    from softenvs.envs.base import SoftRobotEnv
+
+    class NoHooks(SoftRobotEnv):
+        def _get_obs(self):
+            return np.zeros(1)
+
+    with pytest.raises(TypeError, match="_reward"):
+        NoHooks(None, lambda: None)

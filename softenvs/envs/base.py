@@ -28,6 +28,7 @@ seconds of time-stepped physics. Effect states evolve in both.
 
 from __future__ import annotations
 
+import abc
 import warnings
 from typing import Any, Protocol, runtime_checkable
 
@@ -144,7 +145,7 @@ def _make(name: str, robot, params: dict) -> Effect:
     return effect_class(name, robot.kind)(robot, **params)
 
 
-class SoftRobotEnv(gym.Env):
+class SoftRobotEnv(gym.Env, metaclass=abc.ABCMeta):
     """The episode template of every env (module docstring: the hooks a robot's env supplies).
 
     A robot's ``__init__`` checks its own arguments, calls :meth:`check_backend_args` first,
@@ -406,17 +407,17 @@ class SoftRobotEnv(gym.Env):
         return self._out(obs), reward, False, False, {**terms, **self._info()}
 
     # -------------------------------------------------------- hooks of a robot's env
+    @abc.abstractmethod
     def _get_obs(self) -> np.ndarray:
         """The flat observation of the backend's current state (the robot's env)."""
-        raise NotImplementedError(f"{type(self).__name__} defines no _get_obs()")
 
+    @abc.abstractmethod
     def _reward(self) -> tuple[float, dict[str, Any]]:
         """(reward, its info terms) of the last observation (the robot's env)."""
-        raise NotImplementedError(f"{type(self).__name__} defines no _reward()")
 
+    @abc.abstractmethod
     def _sample_goal(self) -> np.ndarray:
         """A new target drawn from ``self.np_random`` (the robot's env)."""
-        raise NotImplementedError(f"{type(self).__name__} defines no _sample_goal()")
 
     def _reset_model(self) -> None:
         """The reset state, after the backend's reset: a new goal, and the poses brought up to

@@ -446,9 +446,8 @@ def auto_calibrate(log: Log, env: str, robot, effects: dict | None = None,
     def diag(f):
         # f is the current model fitted to this log: the round's baseline, not refitted
         doc, ex = diagnose(log, env, robot, {e.name: e.to_dict() for e in f.effects},
-                           start_nominal=f.nominal, train_fraction=train_fraction,
-                           processes=processes, candidates=candidates, screen=screen, ray=ray,
-                           base=f)
+                           train_fraction=train_fraction, processes=processes,
+                           candidates=candidates, screen=screen, ray=ray, base=f)
         floor = auto_floor_mm(log, ex["base"])
         if floor < doc["noise_floor_mm"]:  # the verdict again, at the residual's floor
             verdict.attach(doc, _verdict(log, ex["base"], [(r["effect"], ex["fits"][r["effect"]])

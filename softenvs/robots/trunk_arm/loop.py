@@ -169,8 +169,7 @@ class TrunkAdapter(LoopAdapter):
         mech = [e for e in effects if not type(e).readout_only()]  # Effect.readout_only
         P, E, dts, marks, Q = self._mechanics(vals, mech, log)
         R0, G = self.sensor_spec(vals).per_strip(3)
-        V = self.readout(E, dts, G, R0, strip_response(e for e in effects
-                                                         if type(e).readout_only()))
+        V = self.readout(E, dts, G, R0, strip_response(effects))  # as the simulator picks it
         return np.column_stack([P, V[marks]])
 
     def fitted_robot(self, nominal_values: dict) -> tspec.RobotSpec:

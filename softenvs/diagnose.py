@@ -17,6 +17,12 @@
    fractional fall of the held-out RMS error. The evidence sentence quotes the signature.
 6. Verdict (softenvs.verdict): explained / effect / partial / unexplained, each candidate's
    improvement with a block-bootstrap 95 % interval, and the remaining residual's structure.
+7. Before a verdict says ``partial``, the top candidate is refitted with every nominal parameter
+   free, from the current model's values and from the robot's own (the better training fit is
+   kept): a baseline fitted without the effect bends geometry and mounting to absorb it (a
+   hidden chamber asymmetry drives the connector length to its bound), and step 4's fit cannot
+   undo that. The verdict is then taken on that refit (``verdict.full_refit``; the top ranking
+   row's ``full_refit``); the ranking keeps step 4's numbers.
 """
 
 from __future__ import annotations
@@ -237,22 +243,35 @@ def balanced_improvement(base: FitResult, fit: FitResult, log: Log, classes) -> 
 CANDIDATE_FTOL = 1e-5
 
 
+# starts of the full refit that confirms a verdict's top candidate (module docstring, step 7)
+FULL_STARTS = ("current model", "robot nominal")
+
+
 def _fit_candidate(args):
-    log, env, robot, base_kw, name, train_fraction, warm, plugin_sources = args
+    """One candidate fit (step 4) -> (name, FitResult); with a 9th element, a start of
+    FULL_STARTS, the full refit of step 7 -> ((name, start), FitResult)."""
+    log, env, robot, base_kw, name, train_fraction, warm, plugin_sources, *full = args
     from .plugins import ensure_loaded
 
     ensure_loaded(plugin_sources)  # a worker process starts without the caller's plugins
     eff = dict(base_kw["effects"])
     eff[name] = {}
-    cal = Calibrator(log, env, robot, eff, start_nominal=base_kw["start_nominal"],
-                     train_fraction=train_fraction, max_nfev=80,
-                     free_nominal=REGISTRY[name].refit_nominal,
-                     fixed={n: v for n, v in base_kw["effects"].items()}, warm=warm,
-                     ftol=CANDIDATE_FTOL)
+    fixed = {n: v for n, v in base_kw["effects"].items()}
+    if full:
+        # the robot's own nominal values: Calibrator's defaults (scale 1, angle 0)
+        start = base_kw["start_nominal"] if full[0] == FULL_STARTS[0] else None
+        cal = Calibrator(log, env, robot, eff, start_nominal=start,
+                         train_fraction=train_fraction, max_nfev=200, fixed=fixed, warm=warm,
+                         ftol=CANDIDATE_FTOL)
+    else:
+        cal = Calibrator(log, env, robot, eff, start_nominal=base_kw["start_nominal"],
+                         train_fraction=train_fraction, max_nfev=80,
+                         free_nominal=REGISTRY[name].refit_nominal, fixed=fixed, warm=warm,
+                         ftol=CANDIDATE_FTOL)
     c0 = time.process_time()
     r = cal.fit()
     r.cpu_s = time.process_time() - c0
-    return name, r
+    return ((name, full[0]) if full else name), r
 
 
 def _verdict(log: Log, base: FitResult, ranked: list, floor: float) -> dict:
@@ -275,7 +294,8 @@ def diagnose(log: Log, env: str, robot, model_effects: dict | None = None,
              start_nominal: dict | None = None, train_fraction: float = 0.8,
              processes: int = 2, progress=None, log_name: str = "",
              candidates: list | None = None, screen: int | None = None,
-             ray: str | None = None, base: FitResult | None = None) -> tuple[dict, dict]:
+             ray: str | None = None, base: FitResult | None = None,
+             floor: float | None = None, confirm: bool = True) -> tuple[dict, dict]:
     """Returns (the JSON document, extras for the report: fits and correlations).
 
     candidates: names to try (default: every candidate of the robot). screen: fit only the
@@ -285,9 +305,12 @@ def diagnose(log: Log, env: str, robot, model_effects: dict | None = None,
     processes, ray: where the candidate fits run (softenvs.parallel.map_unordered: a pool of
     ``processes`` workers, or Ray tasks on "local" or a cluster's address). base: the current
     model already fitted to this log (a FitResult of ``model_effects`` with this
-    ``train_fraction``), used as the baseline instead of refitting it."""
+    ``train_fraction``), used as the baseline instead of refitting it. floor: the noise floor
+    (mm) the verdict uses (default: noise_floor_mm(log), the document's ``noise_floor_mm``).
+    confirm: refit a ``partial`` verdict's top candidate with every nominal parameter free and
+    take the verdict on it (module docstring, step 7)."""
     steps = diagnose_steps(log, env, robot, model_effects, start_nominal, train_fraction,
-                           progress, log_name, candidates, screen, base)
+                           progress, log_name, candidates, screen, base, floor, confirm)
     return drive(steps, lambda jobs: map_unordered(_fit_candidate, jobs, processes, ray=ray))
 
 
@@ -307,7 +330,9 @@ def diagnose_many(calls, processes: int = 2, ray: str | None = None,
 
     def done(k, i, r):
         if progress:
-            progress(len(steps) + k, total, f"log {i + 1}: fitted + {r[0]}")
+            what = (f"+ {r[0]}" if isinstance(r[0], str)
+                    else f"+ {r[0][0]}, every nominal parameter refitted")
+            progress(min(len(steps) + k, total), total, f"log {i + 1}: fitted {what}")
 
     return drive_many(steps, jobs, _fit_candidate, processes, ray, done)
 
@@ -315,10 +340,12 @@ def diagnose_many(calls, processes: int = 2, ray: str | None = None,
 def diagnose_steps(log: Log, env: str, robot, model_effects: dict | None = None,
                    start_nominal: dict | None = None, train_fraction: float = 0.8,
                    progress=None, log_name: str = "", candidates: list | None = None,
-                   screen: int | None = None, base: FitResult | None = None):
+                   screen: int | None = None, base: FitResult | None = None,
+                   floor: float | None = None, confirm: bool = True):
     """``diagnose`` as steps (softenvs.parallel.drive): fits the baseline here, yields the
     candidate jobs (arguments of ``_fit_candidate``), is sent their results ((name, FitResult)
-    pairs in any order, consumed as they come) and returns (doc, extras)."""
+    pairs in any order, consumed as they come); when the verdict would be ``partial``, yields the
+    top candidate's full refits (step 7) and is sent theirs; returns (doc, extras)."""
     known = candidates_for(robot)
     bad = [n for n in (candidates or []) if n not in known]
     if bad:
@@ -356,7 +383,8 @@ def diagnose_steps(log: Log, env: str, robot, model_effects: dict | None = None,
     if progress:
         progress(1, len(cands) + 1, "fitting each candidate effect")
     collect((yield jobs))  # run by diagnose / diagnose_many (softenvs.parallel)
-    floor = noise_floor_mm(log)
+    log_floor = noise_floor_mm(log)
+    floor = log_floor if floor is None else float(floor)
     b = base.heldout_rmse_mm
     classes = sample_classes(log, ~base.train)
     ranking, balanced = [], {}
@@ -395,10 +423,42 @@ def diagnose_steps(log: Log, env: str, robot, model_effects: dict | None = None,
     for n in (model_effects or {}):
         considered.append({"effect": n, "rank": None, "why": "already in the model"})
     doc = {"env": env, "log": log_name, "baseline": {"heldout_rmse_mm": round(b, 4)},
-           "noise_floor_mm": round(floor, 4), "ranking": ranking, "considered": considered}
-    verdict.attach(doc, _verdict(log, base, [(r["effect"], fits[r["effect"]]) for r in ranking],
-                                 floor))
-    extras = {"base": base, "fits": fits, "signatures": sig,
+           "noise_floor_mm": round(log_floor, 4), "ranking": ranking, "considered": considered}
+    ranked = [(r["effect"], fits[r["effect"]]) for r in ranking]
+    first = _verdict(log, base, ranked, floor)
+    verdict.attach(doc, first)
+    full = {}
+    if confirm and doc["verdict"]["kind"] == "partial":  # step 7
+        v1 = first["verdict"]
+        names = [next(n for n, _ in ranked if first["ranking"][n]["significant"])]
+        if v1["ranking_decided"] is False:  # undecided between the top two: confirm both
+            names += [n for n in v1["top_two"] if n not in names]
+        if progress:
+            progress(len(cands) + 1, len(cands) + 1, f"refitting + {', '.join(names)} with "
+                                                     "every nominal parameter free")
+        refits = dict((yield [job + (start,) for job in jobs if job[4] in names
+                              for start in FULL_STARTS]))
+        notes = {}
+        for n in names:
+            start, f = min(((k[1], r) for k, r in refits.items() if k[0] == n),
+                           key=lambda kf: kf[1].train_rmse_mm)
+            used = bool(f.train_rmse_mm < fits[n].train_rmse_mm)
+            if used:
+                full[n] = f
+            notes[n] = {"heldout_rmse_mm": round(f.heldout_rmse_mm, 4),
+                        "improvement": round(1.0 - f.heldout_rmse_mm / b if b > 0 else 0.0, 4),
+                        "start": start, "used_by_verdict": used}
+            next(r for r in ranking if r["effect"] == n)["full_refit"] = notes[n]
+        if full:
+            second = _verdict(log, base, [(n, full.get(n, f)) for n, f in ranked], floor)
+            second["ranking"] = first["ranking"]  # the ranking's intervals stay step 4's
+            verdict.attach(doc, second)
+            doc["verdict"]["text"] += (
+                f" (Taken with {', '.join(full)} refitted with every nominal parameter free, "
+                "geometry and mounting included, from the better of the current model's and the "
+                "robot's nominal values.)")
+        doc["verdict"]["full_refit"] = notes
+    extras = {"base": base, "fits": fits, "full_refit": full, "signatures": sig,
               "correlations": correlations(res[base.train], log.subset(base.train)),
               "checks": data_checks(log, robot)}
     return doc, extras
@@ -436,7 +496,9 @@ def auto_calibrate(log: Log, env: str, robot, effects: dict | None = None,
 
     candidates / screen: as diagnose's (which effects each round may try). Returns (final
     FitResult, rounds: [softenvs.autocal.ROUND_KEYS], errors in mm). Each round's verdict uses
-    auto_floor_mm (recorded as the round's ``noise_floor``)."""
+    auto_floor_mm (recorded as the round's ``noise_floor``) and is diagnose's without step 7's
+    confirming refit: a round adds the top candidate whether it reads ``effect`` or ``partial``,
+    and its own full refit follows."""
     from .autocal import forward_select
     from .fit import fit_model
 
@@ -445,13 +507,12 @@ def auto_calibrate(log: Log, env: str, robot, effects: dict | None = None,
 
     def diag(f):
         # f is the current model fitted to this log: the round's baseline, not refitted
-        doc, ex = diagnose(log, env, robot, {e.name: e.to_dict() for e in f.effects},
-                           train_fraction=train_fraction, processes=processes,
-                           candidates=candidates, screen=screen, ray=ray, base=f)
-        floor = auto_floor_mm(log, ex["base"])
-        if floor < doc["noise_floor_mm"]:  # the verdict again, at the residual's floor
-            verdict.attach(doc, _verdict(log, ex["base"], [(r["effect"], ex["fits"][r["effect"]])
-                                                           for r in doc["ranking"]], floor))
+        floor = auto_floor_mm(log, f)
+        doc, _ = diagnose(log, env, robot, {e.name: e.to_dict() for e in f.effects},
+                          train_fraction=train_fraction, processes=processes,
+                          candidates=candidates, screen=screen, ray=ray, base=f, floor=floor,
+                          confirm=False)  # the round's own full refit (fit_with) follows
+        if floor < noise_floor_mm(log):  # the verdict was taken at the residual's floor
             doc["auto_floor_mm"] = round(floor, 4)
         return doc
 

@@ -209,34 +209,41 @@ def map_keyed(fn, items, processes: int = 2, ray: str | None = None):
 
 
 def drive(steps, run):
-    """Run a generator of steps that yields its jobs once and is sent their results: ``run(jobs)``
-    gives the results (an iterable); returns what the generator returns."""
-    jobs = next(steps)
+    """Run a generator of steps that yields lists of jobs and is sent each list's results:
+    ``run(jobs)`` gives them (an iterable); returns what the generator returns. A generator may
+    yield more than once (a later round that depends on the first's results)."""
     try:
-        steps.send(run(jobs))
+        jobs = next(steps)
+        while True:
+            jobs = steps.send(run(jobs))
     except StopIteration as e:
         return e.value
-    raise RuntimeError("the steps yielded their jobs twice")
 
 
 def drive_many(steps, jobs, fn, processes: int = 2, ray: str | None = None, on_result=None):
-    """Several generators of ``drive``'s kind whose jobs (``jobs[i]``: the list that ``steps[i]``
-    yielded) go to one map_keyed batch; ``on_result(done, i, result)`` after each result.
-    Returns what each generator returns, in order."""
-    results = [[] for _ in steps]
-    items = [(i, j) for i, js in enumerate(jobs) for j in js]
-    for done, (i, r) in enumerate(map_keyed(fn, items, processes, ray), 1):
-        results[i].append(r)
-        if on_result is not None:
-            on_result(done, i, r)
-    out = []
-    for s, r in zip(steps, results):
-        try:
-            s.send(r)
-        except StopIteration as e:
-            out.append(e.value)
-        else:
-            raise RuntimeError("the steps yielded their jobs twice")
+    """Several generators of ``drive``'s kind, run in rounds: each round, the jobs of every
+    generator still running (at first ``jobs[i]``, what ``steps[i]`` already yielded) go to one
+    map_keyed batch, and each generator is sent its own results. ``on_result(done, i, result)``
+    after each result (done counts over all rounds). Returns what each generator returns, in
+    order."""
+    out = [None] * len(steps)
+    pending = dict(enumerate(jobs))
+    done = 0
+    while pending:
+        results = {i: [] for i in pending}
+        items = [(i, j) for i, js in pending.items() for j in js]
+        for i, r in map_keyed(fn, items, processes, ray):
+            done += 1
+            results[i].append(r)
+            if on_result is not None:
+                on_result(done, i, r)
+        nxt = {}
+        for i, r in results.items():
+            try:
+                nxt[i] = steps[i].send(r)
+            except StopIteration as e:
+                out[i] = e.value
+        pending = nxt
     return out
 
 

@@ -24,6 +24,13 @@ def test_foreign_hidden_effect_ranks_first(tmp_path, effect):
     assert top["effect"] == effect, doc["ranking"][:3]
     assert (top["improvement"] >= 0.5
             or top["heldout_rmse_mm"] <= 1.5 * doc["noise_floor_mm"]), top
+    # the verdict names it first; 'partial' where the foreign law differs from ours and the
+    # residual left is structured (measured with step 7: Bouc-Wen hysteresis 2.0 x floor,
+    # stiffening 1.51 x; the other seven 'effect', 0.64-1.37 x)
+    v = doc["verdict"]
+    print(f"measured: foreign {effect} -> {v['kind']} {v['effects']}, "
+          f"{v['remaining_over_floor']:.2f} x floor")
+    assert v["kind"] in ("effect", "partial") and v["effects"][0] == effect, v["text"]
 
 
 def test_foreign_nominal_log_is_explained_by_the_nominal_model(tmp_path):

@@ -13,7 +13,8 @@ import pytest
 
 from softenvs.cli import main
 from softenvs.fit import rmse
-from softenvs.parallel import ParallelError, check_address, map_keyed, map_unordered
+from softenvs.parallel import (ParallelError, check_address, drive, drive_many, map_keyed,
+                               map_unordered)
 
 ENV = "SoftPneumatic2Seg-v0"
 CANDS = "creep,delay"  # creep hidden: ranked first; delay: a second, gridded candidate
@@ -31,6 +32,31 @@ def test_pool_serial_and_keyed_give_the_same_results():
     assert serial == sorted(rmse(j) for j in _jobs())
     keyed = dict(map_keyed(rmse, [(f"k{i}", j) for i, j in enumerate(_jobs())], processes=2))
     assert keyed == {f"k{i}": rmse(j) for i, j in enumerate(_jobs())}
+
+
+def _steps(n_rounds: int, scale: float):
+    """A steps generator of ``drive``'s kind: each round yields jobs built from the previous
+    round's results (so a later round cannot run before the earlier one is sent back)."""
+    seen, prev = [], 1.0
+    for k in range(n_rounds):
+        res = yield [np.full((4, 1, 3), scale * prev * (k + j + 1)) for j in range(2)]
+        res = sorted(res)
+        seen.append(res)
+        prev = res[0]
+    return seen
+
+
+def test_steps_may_yield_several_rounds_alone_and_in_one_batch():
+    alone = drive(_steps(3, 1.0), lambda jobs: map(rmse, jobs))
+    # rmse(full(v)) = v sqrt(3): round 2's first job is round 1's smallest result x 2
+    assert len(alone) == 3 and alone[1][0] == pytest.approx(alone[0][0] * 2 * np.sqrt(3))
+    runs = [_steps(3, 1.0), _steps(1, 2.0), _steps(2, 0.5)]
+    done = []
+    many = drive_many(runs, [next(s) for s in runs], rmse, processes=2,
+                      on_result=lambda k, i, r: done.append((k, i)))
+    assert many[0] == alone  # the same rounds as on their own, whatever ran beside them
+    assert [len(m) for m in many] == [3, 1, 2]
+    assert [k for k, _ in done] == list(range(1, 13))  # 6 + 2 + 4 results counted over rounds
 
 
 @pytest.mark.parametrize("bad", ["", "nonsense", "host", "host:0", "host:99999", "a b:1",

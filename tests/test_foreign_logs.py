@@ -24,9 +24,9 @@ def test_foreign_hidden_effect_ranks_first(tmp_path, effect):
     assert top["effect"] == effect, doc["ranking"][:3]
     assert (top["improvement"] >= 0.5
             or top["heldout_rmse_mm"] <= 1.5 * doc["noise_floor_mm"]), top
-    # the verdict names it first; 'partial' where the foreign law differs from ours and the
-    # residual left is structured (measured with step 7: Bouc-Wen hysteresis 2.0 x floor,
-    # stiffening 1.51 x; the other seven 'effect', 0.64-1.37 x)
+    # the verdict names it first; 'partial' where the residual left is structured (measured
+    # with step 7: Bouc-Wen hysteresis, not our play operators, 2.0 x floor; stiffening 1.51 x,
+    # just over the 1.5 x line; the other seven 'effect', 0.64-1.37 x)
     v = doc["verdict"]
     print(f"measured: foreign {effect} -> {v['kind']} {v['effects']}, "
           f"{v['remaining_over_floor']:.2f} x floor")

@@ -254,20 +254,13 @@ def _fit_candidate(args):
     from .plugins import ensure_loaded
 
     ensure_loaded(plugin_sources)  # a worker process starts without the caller's plugins
-    eff = dict(base_kw["effects"])
-    eff[name] = {}
-    fixed = {n: v for n, v in base_kw["effects"].items()}
-    if full:
-        # the robot's own nominal values: Calibrator's defaults (scale 1, angle 0)
-        start = base_kw["start_nominal"] if full[0] == FULL_STARTS[0] else None
-        cal = Calibrator(log, env, robot, eff, start_nominal=start,
-                         train_fraction=train_fraction, max_nfev=200, fixed=fixed, warm=warm,
-                         ftol=CANDIDATE_FTOL)
-    else:
-        cal = Calibrator(log, env, robot, eff, start_nominal=base_kw["start_nominal"],
-                         train_fraction=train_fraction, max_nfev=80,
-                         free_nominal=REGISTRY[name].refit_nominal, fixed=fixed, warm=warm,
-                         ftol=CANDIDATE_FTOL)
+    fixed = dict(base_kw["effects"])
+    # step 7's "robot nominal" start: Calibrator's defaults (scale 1, angle 0)
+    start = None if full and full[0] == FULL_STARTS[1] else base_kw["start_nominal"]
+    cal = Calibrator(log, env, robot, {**fixed, name: {}}, start_nominal=start,
+                     train_fraction=train_fraction, max_nfev=200 if full else 80,
+                     free_nominal=None if full else REGISTRY[name].refit_nominal, fixed=fixed,
+                     warm=warm, ftol=CANDIDATE_FTOL)
     c0 = time.process_time()
     r = cal.fit()
     r.cpu_s = time.process_time() - c0
